@@ -1,0 +1,25 @@
+foreach(flag LIBUSB LIBGPIOD REALSENSE)
+  if(TSLAM_HAVE_${flag})
+    set(TSLAM_HAVE_${flag}_BOOL true)
+  else()
+    set(TSLAM_HAVE_${flag}_BOOL false)
+  endif()
+endforeach()
+configure_file(src/build_info.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.hpp @ONLY)
+
+# Library: configuration and the pipeline, everything but main().
+tslam_add_module(app
+  SOURCES
+    src/config.cpp
+    src/config_yaml.cpp
+  DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph
+  PRIVATE_DEPENDS yaml-cpp nlohmann_json::nlohmann_json)
+
+add_executable(tunnelslam
+  src/main.cpp
+  src/cmd_config.cpp
+  src/cmd_version.cpp)
+target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated src)
+target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)
+tslam_set_warnings(tunnelslam)
+install(TARGETS tunnelslam RUNTIME DESTINATION bin)

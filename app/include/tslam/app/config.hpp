@@ -1,0 +1,42 @@
+#pragma once
+// The one configuration of a tunnelslam run. Each stage owns its own plain
+// struct with in-class defaults; this file gathers them and app/ maps them to
+// the YAML file. Nothing below app/ ever sees YAML.
+#include <filesystem>
+#include <string>
+
+#include "tslam/app/config_schema.hpp"
+
+namespace tslam::app {
+
+// Which backend serves each device, by name ("sim", "replay", a real driver).
+struct BackendsConfig {
+  std::string encoders = "sim";
+  std::string imu = "sim";
+  std::string lidar = "sim";
+  std::string camera = "sim";
+  std::string radiation = "sim";
+};
+
+struct RunConfig {
+  std::string out_dir = "tunnelslam-run";
+  double duration_s = 0.0;  // 0: until the source ends
+  std::uint64_t seed = 1;
+};
+
+struct Config {
+  RunConfig run;
+  BackendsConfig backends;
+};
+
+void describe(ConfigVisitor& v, Config& config);
+
+// Parses YAML text; `source` names it in error messages (usually the path).
+Config parseConfig(const std::string& yaml_text, const std::string& source);
+Config loadConfig(const std::filesystem::path& path);
+// The full default file, every option with its documentation.
+std::string defaultConfigYaml();
+// Any config written back as YAML (same layout as the default file).
+std::string toYaml(const Config& config);
+
+}  // namespace tslam::app

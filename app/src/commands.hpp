@@ -1,0 +1,28 @@
+#pragma once
+// Each `tunnelslam` subcommand registers itself on the CLI from its own
+// cmd_*.cpp file. A command reports failure by throwing CommandFailure (or
+// any std::exception); main() turns that into a message and an exit code.
+#include <CLI/CLI.hpp>
+#include <stdexcept>
+
+namespace tslam::app::cli {
+
+// Exit codes of every command.
+enum ExitCode : int { kOk = 0, kFailure = 1, kUsage = 2 };
+
+class CommandFailure : public std::runtime_error {
+ public:
+  explicit CommandFailure(const std::string& what, int exit_code = kFailure)
+      : std::runtime_error(what), exit_code_(exit_code) {}
+  int exitCode() const noexcept { return exit_code_; }
+
+ private:
+  int exit_code_;
+};
+
+void addConfigCommand(CLI::App& app);
+void addVersionCommand(CLI::App& app);
+
+std::string versionText();
+
+}  // namespace tslam::app::cli

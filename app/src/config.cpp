@@ -1,0 +1,31 @@
+// The schema of the top-level configuration. Each stage's section is
+// declared by a describe() beside it in app/src/config_*.cpp.
+#include "tslam/app/config.hpp"
+
+namespace tslam::app {
+
+namespace {
+
+void describe(ConfigVisitor& v, RunConfig& c) {
+  v.field("out_dir", c.out_dir, "folder the run writes its outputs to");
+  v.field("duration_s", c.duration_s, "seconds of survey to process; 0 runs until the source ends", Range::atLeast(0));
+  v.field("seed", c.seed, "seed of every random choice (simulator, sampling): same seed, same result");
+}
+
+void describe(ConfigVisitor& v, BackendsConfig& c) {
+  const std::vector<std::string> sim_only{"sim"};
+  v.choice("encoders", c.encoders, sim_only, "wheel encoder backend");
+  v.choice("imu", c.imu, sim_only, "IMU backend");
+  v.choice("lidar", c.lidar, sim_only, "3D LIDAR backend");
+  v.choice("camera", c.camera, sim_only, "RGB-D camera backend");
+  v.choice("radiation", c.radiation, sim_only, "radiation probe backend");
+}
+
+}  // namespace
+
+void describe(ConfigVisitor& v, Config& c) {
+  v.section("run", "what to run and where the outputs go", [&] { describe(v, c.run); });
+  v.section("backends", "which backend serves each device", [&] { describe(v, c.backends); });
+}
+
+}  // namespace tslam::app

@@ -1,0 +1,1 @@
+tslam_add_module(estimation DEPENDS Eigen3::Eigen)

@@ -1,0 +1,1 @@
+tslam_add_module(registration DEPENDS Eigen3::Eigen)

@@ -1,0 +1,30 @@
+# One Catch2 executable per module; every TEST_CASE becomes its own CTest
+# test. A test that cannot run here (missing data, missing kernel feature)
+# prints a line starting with "TSLAM-SKIP:" and CTest reports it skipped.
+
+add_library(tslam_test_support STATIC support/catch_main.cpp support/test_support.cpp)
+target_include_directories(tslam_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(tslam_test_support PUBLIC Catch2::Catch2)
+target_compile_definitions(tslam_test_support PRIVATE
+  TSLAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TSLAM_TUNNELSLAM_EXE="$<TARGET_FILE:tunnelslam>")
+
+# tslam_add_test_suite(<name> SOURCES ... DEPENDS ...)
+function(tslam_add_test_suite name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE tslam_test_support ${ARG_DEPENDS})
+  tslam_set_warnings(${name})
+  catch_discover_tests(${name}
+    TEST_PREFIX "${name}: "
+    PROPERTIES SKIP_REGULAR_EXPRESSION "TSLAM-SKIP:" TIMEOUT 300)
+endfunction()
+
+foreach(suite hal estimation registration graph app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
+    add_subdirectory(${suite})
+  endif()
+endforeach()
+if(TARGET benchmark::benchmark AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,6 @@
+tslam_add_test_suite(tslam_app_tests
+  SOURCES
+    test_config.cpp
+    test_cli.cpp
+  DEPENDS tslam::app)
+add_dependencies(tslam_app_tests tunnelslam)
