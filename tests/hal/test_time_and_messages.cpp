@@ -42,3 +42,14 @@ TEST_CASE("message defaults are zeroed and stamped at the epoch") {
   CHECK(door.T_robot_landmark.isApprox(Eigen::Isometry3d::Identity()));
   CHECK(toNanoseconds(RadiationReading{}.stamp) == 0);
 }
+
+#include "tslam/hal/source.hpp"
+
+TEST_CASE("a sensor message knows its stamp and its stream name") {
+  ImuSample imu;
+  imu.stamp = timeFromSeconds(3.0);
+  const SensorMessage m = imu;
+  CHECK(stampOf(m) == timeFromSeconds(3.0));
+  CHECK(std::string(streamName(m)) == "imu");
+  CHECK(std::string(streamName(SensorMessage{LidarScan{}})) == "lidar");
+}
