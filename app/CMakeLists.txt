@@ -17,6 +17,7 @@ tslam_add_module(app
 
 add_executable(tunnelslam
   src/main.cpp
+  src/cmd_bench.cpp
   src/cmd_config.cpp
   src/cmd_version.cpp)
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated src)

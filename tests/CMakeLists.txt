@@ -33,8 +33,10 @@ function(tslam_add_benchmark name)
   tslam_set_warnings(${name})
 endfunction()
 
-foreach(suite hal estimation registration graph app)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
-    add_subdirectory(${suite})
+# Every folder with a CMakeLists.txt is a suite (hal, log, estimation, ...).
+file(GLOB suite_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${suite_dirs})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
   endif()
 endforeach()

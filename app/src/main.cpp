@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", [] { return cli::versionText(); }, "print version, build and compiled-in backends");
   cli::addVersionCommand(app);
   cli::addConfigCommand(app);
+  [[maybe_unused]] CLI::App& bench = cli::addBenchCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
