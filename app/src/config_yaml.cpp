@@ -29,7 +29,9 @@ std::string formatNumber(double v) {
 // defaults; every problem is collected so the user sees them all at once.
 class YamlReader final : public ConfigVisitor {
  public:
-  YamlReader(YAML::Node root, std::string source) : source_(std::move(source)) { stack_.push_back({std::move(root), ""}); }
+  YamlReader(YAML::Node root, std::string source) : source_(std::move(source)) {
+    stack_.push_back({std::move(root), ""});
+  }
 
   void finish() {
     checkUnknownKeys(stack_.back());
@@ -56,15 +58,19 @@ class YamlReader final : public ConfigVisitor {
   }
   void field(std::string_view key, std::uint64_t& value, std::string_view) override {
     if (YAML::Node n = scalar(key)) {
-      if (n.Scalar().starts_with('-')) problem(n, key, "expected a non-negative integer, got '" + n.Scalar() + "'");
-      else convert(n, key, value, "a non-negative integer");
+      if (n.Scalar().starts_with('-'))
+        problem(n, key, "expected a non-negative integer, got '" + n.Scalar() + "'");
+      else
+        convert(n, key, value, "a non-negative integer");
     }
   }
   void field(std::string_view key, double& value, std::string_view, Range range) override {
     YAML::Node n = scalar(key);
     if (!n || !convert(n, key, value, "a number")) return;
-    if (!std::isfinite(value)) problem(n, key, "expected a finite number, got '" + n.Scalar() + "'");
-    else checkRange(n, key, value, range);
+    if (!std::isfinite(value))
+      problem(n, key, "expected a finite number, got '" + n.Scalar() + "'");
+    else
+      checkRange(n, key, value, range);
   }
   void field(std::string_view key, std::string& value, std::string_view) override {
     if (YAML::Node n = scalar(key)) value = n.Scalar();
@@ -143,8 +149,9 @@ class YamlReader final : public ConfigVisitor {
 
   void checkRange(const YAML::Node& n, std::string_view key, double value, Range range) {
     if (value < range.min || value > range.max)
-      problem(n, key, "value " + n.Scalar() + " is out of range [" + formatNumber(range.min) + ", " +
-                          formatNumber(range.max) + "]");
+      problem(n, key,
+              "value " + n.Scalar() + " is out of range [" + formatNumber(range.min) + ", " + formatNumber(range.max) +
+                  "]");
   }
 
   void checkUnknownKeys(const Level& level) {
@@ -224,9 +231,12 @@ class YamlPrinter final : public ConfigVisitor {
   static std::string withRange(std::string_view doc, Range r) {
     std::string s(doc);
     const bool lo = std::isfinite(r.min), hi = std::isfinite(r.max);
-    if (lo && hi) s += " [" + formatNumber(r.min) + ", " + formatNumber(r.max) + "]";
-    else if (lo) s += r.min > 0 && r.min < 1e-300 ? " (> 0)" : " (>= " + formatNumber(r.min) + ")";
-    else if (hi) s += " (<= " + formatNumber(r.max) + ")";
+    if (lo && hi)
+      s += " [" + formatNumber(r.min) + ", " + formatNumber(r.max) + "]";
+    else if (lo)
+      s += r.min > 0 && r.min < 1e-300 ? " (> 0)" : " (>= " + formatNumber(r.min) + ")";
+    else if (hi)
+      s += " (<= " + formatNumber(r.max) + ")";
     return s;
   }
 

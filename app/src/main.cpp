@@ -7,7 +7,8 @@ int main(int argc, char** argv) {
   namespace cli = tslam::app::cli;
   CLI::App app{"tunnelslam: graph SLAM for long, monotonous tunnels (EKF -> scan matching -> pose graph)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", [] { return cli::versionText(); }, "print version, build and compiled-in backends");
+  app.set_version_flag(
+      "--version", [] { return cli::versionText(); }, "print version, build and compiled-in backends");
   cli::addVersionCommand(app);
   cli::addConfigCommand(app);
   [[maybe_unused]] CLI::App& bench = cli::addBenchCommand(app);

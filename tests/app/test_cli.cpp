@@ -2,8 +2,8 @@
 
 #include "test_support.hpp"
 
-using tslam::test::runTunnelslam;
 using Catch::Contains;
+using tslam::test::runTunnelslam;
 
 TEST_CASE("tunnelslam --help succeeds and lists the subcommands") {
   const auto r = runTunnelslam("--help");

@@ -42,8 +42,8 @@ void writeFile(const std::filesystem::path& path, const std::string& content);
 }  // namespace tslam::test
 
 // Skips the current test case (prints the marker and returns).
-#define TSLAM_SKIP(reason)    \
-  do {                        \
+#define TSLAM_SKIP(reason)       \
+  do {                           \
     ::tslam::test::skip(reason); \
-    return;                   \
+    return;                      \
   } while (0)

@@ -17,7 +17,7 @@ const char* toString(HealthState state) noexcept;
 
 struct Health {
   HealthState state = HealthState::disconnected;
-  std::string reason;         // empty when ok
+  std::string reason;  // empty when ok
   std::optional<Time> last_data;
   std::uint64_t messages = 0;  // delivered since open
   std::uint64_t garbage = 0;   // undecodable inputs seen and discarded

@@ -13,18 +13,26 @@ namespace tslam::hal {
 
 namespace script {
 template <class Message>
-struct Data { Message message; };
-struct Silence { Duration duration; };    // nothing arrives for this long
-struct Disconnect { std::string reason; };
+struct Data {
+  Message message;
+};
+struct Silence {
+  Duration duration;
+};  // nothing arrives for this long
+struct Disconnect {
+  std::string reason;
+};
 struct Reconnect {};
-struct Garbage { std::string what; };     // an undecodable input, discarded
+struct Garbage {
+  std::string what;
+};  // an undecodable input, discarded
 }  // namespace script
 
 template <class Message>
 class ScriptedDevice final : public Device<Message> {
  public:
-  using Step = std::variant<script::Data<Message>, script::Silence, script::Disconnect, script::Reconnect,
-                            script::Garbage>;
+  using Step =
+      std::variant<script::Data<Message>, script::Silence, script::Disconnect, script::Reconnect, script::Garbage>;
 
   ScriptedDevice(std::string name, Duration stale_after) : name_(std::move(name)), stale_after_(stale_after) {}
 
