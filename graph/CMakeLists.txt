@@ -1,1 +1,1 @@
-tslam_add_module(graph DEPENDS Eigen3::Eigen)
+tslam_add_module(graph DEPENDS Eigen3::Eigen nanoflann::nanoflann)

@@ -1,0 +1,46 @@
+#pragma once
+// Edge errors in g2o's convention and their analytic Jacobians with respect
+// to the solver's right perturbation of each pose.
+//
+// SE(3): E = Z^-1 * Ti^-1 * Tj, error = [t_E; vec(q_E)] with q_E's w >= 0;
+//        perturbation T <- (t + R dt, R Exp(dw)), tangent order (dt, dw).
+// SE(2): error = [R_z^T (R_i^T (t_j - t_i) - t_z); wrap(th_j - th_i - th_z)];
+//        perturbation (t + R dt, th + dth).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace tslam::graph {
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+struct Se3Pose {  // the solver's working form of an SE(3) pose
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
+struct Se2Pose {
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+  double theta = 0.0;
+};
+
+Se3Pose toSe3(const Eigen::Isometry3d& T);
+Eigen::Isometry3d fromSe3(const Se3Pose& p);
+Se2Pose toSe2(const Eigen::Isometry3d& T);  // yaw and (x, y) of T
+Eigen::Isometry3d fromSe2(const Se2Pose& p);
+
+// Angle wrapped to (-pi, pi].
+double wrapAngle(double a);
+// Exp of so(3), exact for small angles too.
+Eigen::Matrix3d expSo3(const Eigen::Vector3d& w);
+
+// Right retraction of the solver: x [+] delta.
+Se3Pose retract(const Se3Pose& p, const Vector6d& delta);
+Se2Pose retract(const Se2Pose& p, const Eigen::Vector3d& delta);
+
+// Error of the measurement Z = T_i^-1 T_j; Jacobians optional.
+Vector6d se3Error(const Se3Pose& Ti, const Se3Pose& Tj, const Se3Pose& Z, Matrix6d* J_i = nullptr,
+                  Matrix6d* J_j = nullptr);
+Eigen::Vector3d se2Error(const Se2Pose& Ti, const Se2Pose& Tj, const Se2Pose& Z, Eigen::Matrix3d* J_i = nullptr,
+                         Eigen::Matrix3d* J_j = nullptr);
+
+}  // namespace tslam::graph
