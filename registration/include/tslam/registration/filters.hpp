@@ -14,10 +14,10 @@ namespace tslam::registration {
 PointCloud rangeFilter(const PointCloud& cloud, double near_m, double far_m);
 
 struct FloorConfig {
-  int ransac_iterations = 200;  // plane hypotheses drawn
-  double distance_m = 0.05;     // a point within this of the plane is floor
-  double max_tilt_deg = 15.0;   // the plane's normal must be this close to +z
-  double max_height_m = 0.0;    // the plane must pass below the sensor by at least this (>= 0)
+  int ransac_iterations = 200;       // plane hypotheses drawn
+  double distance_m = 0.05;          // a point within this of the plane is floor
+  double max_tilt_deg = 15.0;        // the plane's normal must be this close to +z
+  double min_sensor_height_m = 0.0;  // the sensor (origin) must be at least this far above the plane
 };
 
 struct FloorRemoval {

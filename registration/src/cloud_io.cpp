@@ -1,0 +1,34 @@
+#include "tslam/registration/cloud_io.hpp"
+
+#include <fstream>
+
+#include "io_common.hpp"
+
+namespace tslam::registration {
+
+CloudFile readCloud(const std::filesystem::path& path) {
+  const std::string bytes = detail::readWholeFile(path);
+  if (bytes.rfind("ply", 0) == 0) return detail::readPly(path, bytes);
+  const std::string ext = path.extension().string();
+  if (ext == ".pcd" || bytes.rfind("# .PCD", 0) == 0 || bytes.rfind("VERSION", 0) == 0)
+    return detail::readPcd(path, bytes);
+  if (ext == ".bin") return detail::readKitti(path, bytes);
+  detail::fail(path, "unknown cloud format (expected PLY, PCD or a KITTI .bin)");
+}
+
+void writeCloud(const std::filesystem::path& path, const PointCloud& cloud, CloudFormat format) {
+  cloud.checkConsistent();
+  std::ofstream out(path, std::ios::binary);
+  if (!out) detail::fail(path, "cannot open for writing");
+  switch (format) {
+    case CloudFormat::PlyAscii: detail::writePly(out, cloud, false); break;
+    case CloudFormat::PlyBinary: detail::writePly(out, cloud, true); break;
+    case CloudFormat::PcdAscii: detail::writePcd(out, cloud, false); break;
+    case CloudFormat::PcdBinary: detail::writePcd(out, cloud, true); break;
+    case CloudFormat::KittiBin: detail::writeKitti(out, cloud); break;
+  }
+  out.close();
+  if (!out) detail::fail(path, "write failed (disk full?)");
+}
+
+}  // namespace tslam::registration

@@ -1,0 +1,234 @@
+// Point-to-plane / point-to-point ICP, Gauss-Newton on SE(3) with IRLS robust
+// weights. Jacobians for the right perturbation T * Exp(delta), delta =
+// [rho; w] in the source frame: for p' = R p + t,
+//   d p' / d rho = R,   d p' / d w = -R [p]x,
+// so the point-to-plane row n^T (R p + t - q) has J = [m; p x m], m = R^T n.
+#include "tslam/registration/icp.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <cmath>
+
+#include "parallel.hpp"
+#include "tslam/registration/se3.hpp"
+
+namespace tslam::registration {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Sums over one chunk of source points (and, reduced, over all of them).
+struct Accumulator {
+  Matrix6d H = Matrix6d::Zero();  // sum w J J^T
+  Vector6d g = Vector6d::Zero();  // sum w J r
+  double weighted_error = 0.0;    // sum w r^2
+  double squared_error = 0.0;     // sum r^2 (unweighted, for the RMSE)
+  std::size_t inliers = 0;
+
+  Accumulator& operator+=(const Accumulator& o) {
+    H += o.H;
+    g += o.g;
+    weighted_error += o.weighted_error;
+    squared_error += o.squared_error;
+    inliers += o.inliers;
+    return *this;
+  }
+};
+
+double kernelWeight(const IcpConfig& c, double residual) {
+  const double a = std::abs(residual);
+  switch (c.kernel) {
+    case RobustKernel::Huber: return a <= c.kernel_scale_m ? 1.0 : c.kernel_scale_m / a;
+    case RobustKernel::Cauchy: return 1.0 / (1.0 + (a / c.kernel_scale_m) * (a / c.kernel_scale_m));
+    case RobustKernel::None: break;
+  }
+  return 1.0;
+}
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+class Linearisation {
+ public:
+  Linearisation(const IcpConfig& config, const PreparedCloud& source, const PreparedCloud& target)
+      : c_(config),
+        source_(source),
+        target_(target),
+        max_sq_(static_cast<float>(config.max_correspondence_distance_m * config.max_correspondence_distance_m)),
+        min_cos_(config.max_normal_angle_deg >= 180.0 ? -2.0 : std::cos(config.max_normal_angle_deg * M_PI / 180.0)) {}
+
+  // Correspondences and normal equations at T_target_source, chunk by chunk,
+  // reduced in chunk order.
+  Accumulator operator()(const Eigen::Isometry3d& T) const {
+    std::vector<Accumulator> parts(detail::chunkCount(source_.size()));
+    detail::forEachChunk(source_.size(), c_.threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) addPoint(T, i, parts[chunk]);
+    });
+    Accumulator total;
+    for (const auto& part : parts) total += part;
+    return total;
+  }
+
+ private:
+  void addPoint(const Eigen::Isometry3d& T, std::size_t i, Accumulator& acc) const {
+    const Eigen::Vector3d p = source_.positions()[i].cast<double>();
+    const Eigen::Vector3d p_target = T * p;
+    KdTree::Neighbour nb;
+    if (!target_.tree().nearestWithin(p_target.cast<float>(), max_sq_, nb)) return;
+    const Eigen::Vector3d q = target_.positions()[nb.index].cast<double>();
+    const Eigen::Vector3d n = target_.normals()[nb.index].cast<double>();
+    if (!compatible(T, i, nb.index, n)) return;
+    if (c_.metric == IcpMetric::PointToPlane)
+      addPlaneResidual(T, p, p_target, q, n, acc);
+    else
+      addPointResidual(T, p, p_target, q, acc);
+  }
+
+  bool compatible(const Eigen::Isometry3d& T, std::size_t i, std::size_t j, const Eigen::Vector3d& n_target) const {
+    if (c_.metric == IcpMetric::PointToPlane) {
+      if (n_target.squaredNorm() == 0.0 || target_.planarity()[j] < c_.min_target_planarity) return false;
+    }
+    if (min_cos_ < -1.0) return true;
+    const Eigen::Vector3d n_source = source_.normals()[i].cast<double>();
+    if (n_source.squaredNorm() == 0.0 || n_target.squaredNorm() == 0.0) return false;
+    return (T.linear() * n_source).dot(n_target) >= min_cos_;
+  }
+
+  void addPlaneResidual(const Eigen::Isometry3d& T, const Eigen::Vector3d& p, const Eigen::Vector3d& p_target,
+                        const Eigen::Vector3d& q, const Eigen::Vector3d& n, Accumulator& acc) const {
+    const double r = n.dot(p_target - q);
+    const double w = kernelWeight(c_, r);
+    const Eigen::Vector3d m = T.linear().transpose() * n;
+    Vector6d J;
+    J << m, p.cross(m);
+    acc.H.noalias() += w * J * J.transpose();
+    acc.g.noalias() += (w * r) * J;
+    acc.weighted_error += w * r * r;
+    acc.squared_error += r * r;
+    ++acc.inliers;
+  }
+
+  void addPointResidual(const Eigen::Isometry3d& T, const Eigen::Vector3d& p, const Eigen::Vector3d& p_target,
+                        const Eigen::Vector3d& q, Accumulator& acc) const {
+    const Eigen::Vector3d r = p_target - q;
+    const double w = kernelWeight(c_, r.norm());
+    Eigen::Matrix<double, 3, 6> J;
+    J << T.linear(), -T.linear() * skew(p);
+    acc.H.noalias() += w * J.transpose() * J;
+    acc.g.noalias() += w * J.transpose() * r;
+    acc.weighted_error += w * r.squaredNorm();
+    acc.squared_error += r.squaredNorm();
+    ++acc.inliers;
+  }
+
+  const IcpConfig& c_;
+  const PreparedCloud& source_;
+  const PreparedCloud& target_;
+  float max_sq_;
+  double min_cos_;
+};
+
+// RMS distance of the source points from their origin: the lever arm that
+// converts a rotation into a displacement for the conditioning matrix.
+double leverArm(const PreparedCloud& source) {
+  double sum = 0.0;
+  for (const auto& p : source.positions()) sum += p.cast<double>().squaredNorm();
+  return std::max(std::sqrt(sum / static_cast<double>(std::max<std::size_t>(source.size(), 1))), 1e-3);
+}
+
+void analyseConditioning(const IcpConfig& config, double lever_arm, RegistrationResult& result) {
+  Vector6d scale;
+  scale << 1, 1, 1, 1 / lever_arm, 1 / lever_arm, 1 / lever_arm;
+  const Matrix6d conditioning = scale.asDiagonal() * result.hessian * scale.asDiagonal() /
+                                static_cast<double>(std::max<std::size_t>(result.inliers, 1));
+  Eigen::SelfAdjointEigenSolver<Matrix6d> eig(conditioning);
+  result.eigenvalues = eig.eigenvalues();
+  result.eigenvectors = eig.eigenvectors();
+  for (int k = 0; k < 6; ++k) {
+    if (result.eigenvalues[k] >= config.degeneracy_threshold) continue;
+    Vector6d direction = scale.asDiagonal() * result.eigenvectors.col(k);
+    direction.normalize();
+    // A sign convention so the same direction always reads the same way.
+    Eigen::Index largest = 0;
+    direction.cwiseAbs().maxCoeff(&largest);
+    if (direction[largest] < 0) direction = -direction;
+    result.degenerate_directions.push_back(direction);
+  }
+}
+
+std::string tooSmall(const char* which, std::size_t n, int min_points) {
+  return std::string(which) + " cloud has " + std::to_string(n) +
+         " points, fewer than min_points = " + std::to_string(min_points);
+}
+
+}  // namespace
+
+IcpRegistration::IcpRegistration(IcpConfig config) : config_(config) {}
+
+RegistrationResult IcpRegistration::align(const PreparedCloud& source, const PreparedCloud& target,
+                                          const Eigen::Isometry3d& T_target_source_guess,
+                                          const std::optional<MotionPrior>& prior) const {
+  const auto start = Clock::now();
+  RegistrationResult result;
+  result.T_target_source = T_target_source_guess;
+  result.prior_used = prior.has_value();
+  const auto min_points = static_cast<std::size_t>(std::max(config_.min_points, 1));
+  if (source.size() < min_points) result.failure = tooSmall("source", source.size(), config_.min_points);
+  if (target.size() < min_points) result.failure = tooSmall("target", target.size(), config_.min_points);
+  if (!result.ok()) return result;
+
+  const Linearisation linearise(config_, source, target);
+  const double data_weight = 1.0 / (config_.residual_sigma_m * config_.residual_sigma_m);
+  Eigen::Isometry3d T = T_target_source_guess;
+  Accumulator acc;
+  double previous_error = std::numeric_limits<double>::infinity();
+  for (int iteration = 0;; ++iteration) {
+    acc = linearise(T);
+    if (acc.inliers < min_points) {
+      result.failure = "only " + std::to_string(acc.inliers) + " correspondences within " +
+                       std::to_string(config_.max_correspondence_distance_m) +
+                       " m (min_points = " + std::to_string(config_.min_points) + ")";
+      break;
+    }
+    const double error = acc.weighted_error / static_cast<double>(acc.inliers);
+    if (iteration > 0 && std::abs(previous_error - error) <= config_.relative_error_epsilon * previous_error)
+      result.converged = true;
+    if (result.converged || iteration == config_.max_iterations) break;
+    previous_error = error;
+
+    Matrix6d A = data_weight * acc.H;
+    Vector6d b = -data_weight * acc.g;
+    if (prior) {
+      const Vector6d prior_error = logSE3(prior->T_target_source.inverse() * T);
+      A += prior->information;
+      b -= prior->information * prior_error;
+    }
+    const Vector6d delta = A.ldlt().solve(b);
+    if (!delta.allFinite()) {
+      result.failure = "singular normal equations at iteration " + std::to_string(iteration);
+      break;
+    }
+    T = T * expSE3(delta);
+    result.iterations = iteration + 1;
+    result.converged =
+        delta.head<3>().norm() < config_.translation_epsilon_m && delta.tail<3>().norm() < config_.rotation_epsilon_rad;
+  }
+  result.T_target_source = T;
+  result.inliers = acc.inliers;
+  result.fitness = static_cast<double>(acc.inliers) / static_cast<double>(source.size());
+  result.rmse_m = acc.inliers > 0 ? std::sqrt(acc.squared_error / static_cast<double>(acc.inliers)) : 0.0;
+  result.hessian = acc.H;
+  const double sigma = std::max(result.rmse_m, config_.residual_sigma_m);
+  result.information = acc.H / (sigma * sigma);
+  if (acc.inliers > 0) analyseConditioning(config_, leverArm(source), result);
+  if (!result.ok()) result.converged = false;
+  result.register_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  return result;
+}
+
+}  // namespace tslam::registration
