@@ -1,1 +1,9 @@
-tslam_add_module(estimation DEPENDS Eigen3::Eigen)
+tslam_add_module(estimation
+  SOURCES
+    src/lie.cpp
+    src/kinematics.cpp
+    src/ekf.cpp
+    src/visual_odometry.cpp
+    src/odometry.cpp
+  DEPENDS tslam::hal Eigen3::Eigen
+  PRIVATE_DEPENDS tslam::opencv)

@@ -1,0 +1,459 @@
+#include "tslam/estimation/ekf.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <utility>
+
+namespace tslam::estimation {
+
+namespace {
+
+using Matrix15d = Eigen::Matrix<double, 15, 15>;
+// Offsets of the error-state blocks.
+constexpr int kP = 0, kTheta = 3, kV = 6, kW = 9, kBg = 12;
+
+struct State {
+  hal::Time t{};
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bg = Eigen::Vector3d::Zero();
+  Matrix15d P = Matrix15d::Identity();
+};
+
+using Measurement = std::variant<WheelVelocity, hal::ImuSample, VoIncrement>;
+
+// Outcomes of the (up to two) sensors one measurement feeds.
+struct Outcomes {
+  std::array<std::optional<SensorId>, 2> sensor;
+  std::array<Outcome, 2> outcome{Outcome::skipped, Outcome::skipped};
+};
+
+struct Entry {
+  hal::Time stamp;
+  Measurement measurement;
+  State posterior;
+  Outcomes outcomes;
+};
+
+bool allFinite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
+
+std::string seconds(double s) {
+  std::ostringstream out;
+  out << s << " s";
+  return out.str();
+}
+
+UpdateResult rejection(Outcome outcome, std::string reason) { return {outcome, std::move(reason), 0.0}; }
+
+// Squared Mahalanobis gate and Joseph-form update of the error state,
+// then injection of the correction into the nominal state.
+template <int M>
+UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual, const Eigen::Matrix<double, M, 15>& H,
+                          const Eigen::Matrix<double, M, M>& noise, double gate_chi2) {
+  const Eigen::Matrix<double, M, M> S = H * s.P * H.transpose() + noise;
+  const Eigen::LDLT<Eigen::Matrix<double, M, M>> S_ldlt(S);
+  const double d2 = residual.dot(S_ldlt.solve(residual));
+  if (!std::isfinite(d2)) return rejection(Outcome::invalid, "innovation covariance is singular");
+  if (gate_chi2 > 0 && d2 > gate_chi2) {
+    std::ostringstream why;
+    why << "squared Mahalanobis distance " << d2 << " above the gate " << gate_chi2;
+    return {Outcome::gated, why.str(), d2};
+  }
+  const Eigen::Matrix<double, 15, M> K = S_ldlt.solve(H * s.P).transpose();
+  const Eigen::Matrix<double, 15, 1> dx = K * residual;
+  const Matrix15d I_KH = Matrix15d::Identity() - K * H;
+  s.P = I_KH * s.P * I_KH.transpose() + K * noise * K.transpose();
+  s.P = 0.5 * (s.P + s.P.transpose());
+  s.p += dx.segment<3>(kP);
+  s.R = s.R * expSO3(dx.segment<3>(kTheta));
+  s.v += dx.segment<3>(kV);
+  s.w += dx.segment<3>(kW);
+  s.bg += dx.segment<3>(kBg);
+  return {Outcome::accepted, {}, d2};
+}
+
+PoseEstimate poseOf(const State& s) {
+  PoseEstimate pose;
+  pose.stamp = s.t;
+  pose.T_odom_robot.linear() = s.R;
+  pose.T_odom_robot.translation() = s.p;
+  // Position error is kept in the odom frame; the output perturbation is
+  // T Exp(xi), whose translation part is in the robot frame.
+  Matrix6d J = Matrix6d::Identity();
+  J.topLeftCorner<3, 3>() = s.R.transpose();
+  pose.covariance = J * s.P.topLeftCorner<6, 6>() * J.transpose();
+  pose.v_robot = s.v;
+  pose.w_robot = s.w;
+  return pose;
+}
+
+PoseEstimate interpolate(const PoseEstimate& a, const PoseEstimate& b, hal::Time t) {
+  const double alpha = hal::toSeconds(t - a.stamp) / hal::toSeconds(b.stamp - a.stamp);
+  PoseEstimate out;
+  out.stamp = t;
+  const Eigen::Quaterniond qa(a.T_odom_robot.linear()), qb(b.T_odom_robot.linear());
+  out.T_odom_robot.linear() = qa.slerp(alpha, qb).toRotationMatrix();
+  out.T_odom_robot.translation() = (1 - alpha) * a.T_odom_robot.translation() + alpha * b.T_odom_robot.translation();
+  out.covariance = (1 - alpha) * a.covariance + alpha * b.covariance;
+  out.v_robot = (1 - alpha) * a.v_robot + alpha * b.v_robot;
+  out.w_robot = (1 - alpha) * a.w_robot + alpha * b.w_robot;
+  return out;
+}
+
+}  // namespace
+
+const char* toString(SensorId id) noexcept {
+  switch (id) {
+    case SensorId::wheel: return "wheel";
+    case SensorId::gyro: return "gyro";
+    case SensorId::gravity: return "gravity";
+    case SensorId::vo: return "vo";
+  }
+  return "?";
+}
+
+const char* toString(Outcome outcome) noexcept {
+  switch (outcome) {
+    case Outcome::accepted: return "accepted";
+    case Outcome::gated: return "gated";
+    case Outcome::disabled: return "disabled";
+    case Outcome::skipped: return "skipped";
+    case Outcome::invalid: return "invalid";
+    case Outcome::time_backwards: return "time_backwards";
+    case Outcome::too_old: return "too_old";
+  }
+  return "?";
+}
+
+Eigen::Matrix3d rotationFromRpy(double roll, double pitch, double yaw) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+Eigen::Isometry3d poseFromXyzRpy(const std::vector<double>& v) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (v.size() != 6) return T;
+  T.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  T.linear() = rotationFromRpy(v[3], v[4], v[5]);
+  return T;
+}
+
+struct Ekf::Impl {
+  EkfConfig config;
+  Eigen::Matrix3d R_robot_imu;
+  Eigen::Isometry3d T_robot_camera;
+  State start;                          // the state before the first measurement, stamp unset
+  std::optional<State> base;            // posterior just before the oldest kept entry
+  std::optional<hal::Time> start_time;  // stamp of the first measurement
+  std::deque<Entry> entries;            // time-ordered
+  std::vector<PoseEstimate> new_poses;
+  std::array<SensorStatus, kSensorCount> status{};
+  // Newest stamp received per stream (wheel, imu, vo): each stream's own
+  // stamps must increase.
+  std::array<std::optional<hal::Time>, 3> last_stream_stamp{};
+  std::uint64_t refiltered = 0;
+
+  Impl(EkfConfig c, const Eigen::Isometry3d& T_odom_robot_start) : config(std::move(c)) {
+    const auto& rpy = config.imu_rpy_robot_rad;
+    R_robot_imu = rpy.size() == 3 ? rotationFromRpy(rpy[0], rpy[1], rpy[2]) : Eigen::Matrix3d::Identity();
+    T_robot_camera = poseFromXyzRpy(config.camera_xyz_rpy_robot);
+    start.p = T_odom_robot_start.translation();
+    start.R = T_odom_robot_start.linear();
+    start.P = Matrix15d::Zero();
+    start.P.diagonal().segment<3>(kP).setConstant(1e-12);
+    const double att = config.initial_attitude_sigma_rad * config.initial_attitude_sigma_rad;
+    start.P.diagonal().segment<3>(kTheta) << att, att, 1e-12;
+    start.P.diagonal().segment<6>(kV).setConstant(config.initial_velocity_sigma_m_s *
+                                                  config.initial_velocity_sigma_m_s);
+    start.P.diagonal().segment<3>(kBg).setConstant(config.gyro_bias_sigma_rad_s * config.gyro_bias_sigma_rad_s);
+    for (std::size_t i = 0; i < kSensorCount; ++i) {
+      status[i].id = static_cast<SensorId>(i);
+      status[i].enabled = use(status[i].id).enabled;
+    }
+  }
+
+  const SensorUse& use(SensorId id) const {
+    switch (id) {
+      case SensorId::wheel: return config.wheel;
+      case SensorId::gyro: return config.gyro;
+      case SensorId::gravity: return config.gravity;
+      case SensorId::vo: break;
+    }
+    return config.vo;
+  }
+
+  const State& newest() const { return entries.empty() ? *base : entries.back().posterior; }
+
+  // --- motion model ---------------------------------------------------
+  void predictStep(State& s, double dt) const {
+    const Eigen::Matrix3d dR = expSO3(s.w * dt);
+    Matrix15d F = Matrix15d::Identity();
+    F.block<3, 3>(kP, kTheta) = -s.R * skew(s.v) * dt;
+    F.block<3, 3>(kP, kV) = s.R * dt;
+    F.block<3, 3>(kTheta, kTheta) = dR.transpose();
+    F.block<3, 3>(kTheta, kW) = rightJacobianSO3(s.w * dt) * dt;
+    s.p += s.R * s.v * dt;
+    s.R = s.R * dR;
+    Matrix15d Q = Matrix15d::Zero();
+    const auto& c = config;
+    Q.diagonal().segment<3>(kV).setConstant(c.linear_accel_noise_m_s2 * c.linear_accel_noise_m_s2 * dt);
+    Q.diagonal().segment<3>(kW).setConstant(c.angular_accel_noise_rad_s2 * c.angular_accel_noise_rad_s2 * dt);
+    Q.diagonal().segment<3>(kBg).setConstant(c.gyro_bias_walk_rad_s2 * c.gyro_bias_walk_rad_s2 * dt);
+    s.P = F * s.P * F.transpose() + Q;
+  }
+
+  void predict(State& s, hal::Time t) const {
+    const double total = hal::toSeconds(t - s.t);
+    if (total > 0) {
+      const int steps = std::max(1, static_cast<int>(std::ceil(total / config.max_predict_step_s)));
+      for (int i = 0; i < steps; ++i) predictStep(s, total / steps);
+    }
+    s.t = std::max(s.t, t);
+  }
+
+  // --- measurement models ----------------------------------------------
+  UpdateResult updateWheel(State& s, const WheelVelocity& m) const {
+    Eigen::Matrix<double, 4, 15> H = Eigen::Matrix<double, 4, 15>::Zero();
+    H.block<3, 3>(0, kV).setIdentity();
+    H(3, kW + 2) = 1.0;
+    Eigen::Vector4d residual;
+    residual << m.v_robot - s.v, m.yaw_rate_rad_s - s.w.z();
+    return kalmanUpdate<4>(s, residual, H, m.covariance, config.wheel.gate_chi2);
+  }
+
+  UpdateResult updateGyro(State& s, const hal::ImuSample& m) const {
+    Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+    H.block<3, 3>(0, kW).setIdentity();
+    H.block<3, 3>(0, kBg).setIdentity();
+    const Eigen::Vector3d residual = R_robot_imu * m.angular_velocity_rad_s - (s.w + s.bg);
+    const Eigen::Matrix3d noise = Eigen::Matrix3d::Identity() * config.gyro_noise_rad_s * config.gyro_noise_rad_s;
+    return kalmanUpdate<3>(s, residual, H, noise, config.gyro.gate_chi2);
+  }
+
+  // Specific force in the robot frame: R^T (0, 0, g) + w x v (centripetal
+  // part of a constant body twist); used only when |f| is close to g.
+  UpdateResult updateGravity(State& s, const hal::ImuSample& m) const {
+    const Eigen::Vector3d f_robot = R_robot_imu * m.linear_acceleration_m_s2;
+    const double excess = std::abs(f_robot.norm() - config.gravity_m_s2);
+    if (excess > config.gravity_accel_tolerance_m_s2)
+      return rejection(Outcome::skipped, "accelerating: |f| differs from g by " + std::to_string(excess) + " m/s^2");
+    const Eigen::Vector3d g_robot = s.R.transpose() * Eigen::Vector3d(0, 0, config.gravity_m_s2);
+    Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+    H.block<3, 3>(0, kTheta) = skew(g_robot);
+    H.block<3, 3>(0, kV) = skew(s.w);
+    H.block<3, 3>(0, kW) = -skew(s.v);
+    const Eigen::Vector3d residual = f_robot - (g_robot + s.w.cross(s.v));
+    const double sigma2 = config.accel_noise_m_s2 * config.accel_noise_m_s2 +
+                          config.gravity_unmodelled_accel_m_s2 * config.gravity_unmodelled_accel_m_s2;
+    return kalmanUpdate<3>(s, residual, H, Eigen::Matrix3d::Identity() * sigma2, config.gravity.gate_chi2);
+  }
+
+  // Differential VO: Log(T_r1_r2) / dt is the mean body twist (v, w).
+  UpdateResult updateVo(State& s, const VoIncrement& m) const {
+    const double dt = hal::toSeconds(m.stamp - m.stamp_from);
+    const Eigen::Isometry3d T_r1_r2 = T_robot_camera * m.T_from_to_camera * T_robot_camera.inverse();
+    const Matrix6d Ad = adjointSE3(T_robot_camera);
+    const Vector6d twist = logSE3(T_r1_r2) / dt;
+    const Matrix6d noise = Ad * m.covariance * Ad.transpose() * (config.vo_covariance_scale / (dt * dt));
+    Eigen::Matrix<double, 6, 15> H = Eigen::Matrix<double, 6, 15>::Zero();
+    H.block<3, 3>(0, kV).setIdentity();
+    H.block<3, 3>(3, kW).setIdentity();
+    Vector6d residual;
+    residual << twist.head<3>() - s.v, twist.tail<3>() - s.w;
+    return kalmanUpdate<6>(s, residual, H, noise, config.vo.gate_chi2);
+  }
+
+  // Predicts to the measurement's time and applies it. `reported` is the
+  // verdict of the message's main sensor (IMU: the gyro, unless disabled).
+  Outcomes apply(State& s, const Measurement& m, UpdateResult& reported) const {
+    Outcomes o;
+    auto run = [&](int slot, SensorId id, auto&& update) {
+      o.sensor[slot] = id;
+      UpdateResult r =
+          use(id).enabled ? update() : rejection(Outcome::disabled, std::string(toString(id)) + " disabled");
+      o.outcome[slot] = r.outcome;
+      return r;
+    };
+    predict(s, std::visit([](const auto& x) { return x.stamp; }, m));
+    if (const auto* w = std::get_if<WheelVelocity>(&m)) {
+      reported = run(0, SensorId::wheel, [&] { return updateWheel(s, *w); });
+    } else if (const auto* imu = std::get_if<hal::ImuSample>(&m)) {
+      UpdateResult gyro = run(0, SensorId::gyro, [&] { return updateGyro(s, *imu); });
+      UpdateResult gravity = run(1, SensorId::gravity, [&] { return updateGravity(s, *imu); });
+      reported = config.gyro.enabled ? gyro : gravity;
+    } else if (const auto* vo = std::get_if<VoIncrement>(&m)) {
+      reported = run(0, SensorId::vo, [&] { return updateVo(s, *vo); });
+    }
+    return o;
+  }
+
+  void count(const Entry& e, int sign) {
+    for (int i = 0; i < 2; ++i) {
+      if (!e.outcomes.sensor[i]) continue;
+      auto& st = status[static_cast<std::size_t>(*e.outcomes.sensor[i])];
+      if (e.outcomes.outcome[i] == Outcome::accepted) {
+        st.accepted += static_cast<std::uint64_t>(sign);
+        if (sign > 0 && (!st.last_accepted || *st.last_accepted < e.stamp)) st.last_accepted = e.stamp;
+      } else if (e.outcomes.outcome[i] == Outcome::gated) {
+        st.gated += static_cast<std::uint64_t>(sign);
+      }
+    }
+  }
+
+  UpdateResult add(const Measurement& m, std::size_t stream, SensorId id) {
+    const hal::Time stamp = std::visit([](const auto& x) { return x.stamp; }, m);
+    if (auto& last = last_stream_stamp[stream]; last && stamp <= *last) {
+      const double back = hal::toSeconds(*last - stamp);
+      return reject(id, back == 0 ? Outcome::invalid : Outcome::time_backwards,
+                    std::string(toString(id)) + (back == 0 ? ": zero-length interval (same stamp as the previous one)"
+                                                           : ": time went backwards by " + seconds(back)));
+    }
+    if (!base) {
+      base = start;
+      base->t = stamp;
+      start_time = stamp;
+    }
+    const hal::Time newest_time = newest().t;
+    if (stamp < base->t || hal::toSeconds(newest_time - stamp) > config.reorder_window_s)
+      return reject(id, Outcome::too_old,
+                    std::string(toString(id)) + ": " + seconds(hal::toSeconds(newest_time - stamp)) +
+                        " older than the newest measurement (reorder window " + seconds(config.reorder_window_s) + ")");
+    last_stream_stamp[stream] = stamp;
+    const auto later = std::upper_bound(entries.begin(), entries.end(), stamp,
+                                        [](hal::Time t, const Entry& e) { return t < e.stamp; });
+    const auto index = static_cast<std::size_t>(later - entries.begin());
+    entries.insert(later, Entry{stamp, m, {}, {}});
+    UpdateResult result = refilterFrom(index);
+    if (std::holds_alternative<hal::ImuSample>(m)) new_poses.push_back(poseOf(entries[index].posterior));
+    prune();
+    return result;
+  }
+
+  // Re-applies entries[index..] starting from the posterior before them.
+  UpdateResult refilterFrom(std::size_t index) {
+    State s = index == 0 ? *base : entries[index - 1].posterior;
+    UpdateResult first;
+    for (std::size_t i = index; i < entries.size(); ++i) {
+      Entry& e = entries[i];
+      if (i != index) {
+        count(e, -1);
+        ++refiltered;
+      }
+      UpdateResult r;
+      e.outcomes = apply(s, e.measurement, r);
+      e.posterior = s;
+      count(e, +1);
+      if (i == index) first = r;
+    }
+    if (first.outcome != Outcome::accepted && first.outcome != Outcome::skipped && first.outcome != Outcome::disabled)
+      status[static_cast<std::size_t>(*entries[index].outcomes.sensor[0])].last_rejection = first.reason;
+    return first;
+  }
+
+  void prune() {
+    const double keep = std::max(config.reorder_window_s, config.pose_window_s);
+    while (entries.size() > 1 && hal::toSeconds(entries.back().stamp - entries.front().stamp) > keep) {
+      base = entries.front().posterior;
+      entries.pop_front();
+    }
+  }
+
+  UpdateResult reject(SensorId id, Outcome outcome, std::string reason) {
+    auto& st = status[static_cast<std::size_t>(id)];
+    ++st.rejected;
+    st.last_rejection = reason;
+    return rejection(outcome, std::move(reason));
+  }
+};
+
+Ekf::Ekf(EkfConfig config, Eigen::Isometry3d T_odom_robot_start)
+    : impl_(std::make_unique<Impl>(std::move(config), T_odom_robot_start)) {}
+Ekf::~Ekf() = default;
+Ekf::Ekf(Ekf&&) noexcept = default;
+Ekf& Ekf::operator=(Ekf&&) noexcept = default;
+
+UpdateResult Ekf::addWheel(const WheelVelocity& m) {
+  if (!m.v_robot.allFinite() || !std::isfinite(m.yaw_rate_rad_s) || !allFinite(m.covariance))
+    return impl_->reject(SensorId::wheel, Outcome::invalid, "wheel: NaN or infinite velocity or covariance");
+  if ((m.covariance.diagonal().array() <= 0).any())
+    return impl_->reject(SensorId::wheel, Outcome::invalid, "wheel: covariance diagonal not positive");
+  return impl_->add(m, 0, SensorId::wheel);
+}
+
+UpdateResult Ekf::addImu(const hal::ImuSample& m) {
+  if (!m.angular_velocity_rad_s.allFinite() || !m.linear_acceleration_m_s2.allFinite())
+    return impl_->reject(SensorId::gyro, Outcome::invalid, "imu: NaN or infinite angular rate or acceleration");
+  return impl_->add(m, 1, SensorId::gyro);
+}
+
+UpdateResult Ekf::addVo(const VoIncrement& m) {
+  if (!m.T_from_to_camera.matrix().allFinite() || !allFinite(m.covariance))
+    return impl_->reject(SensorId::vo, Outcome::invalid, "vo: NaN or infinite motion or covariance");
+  if ((m.covariance.diagonal().array() <= 0).any())
+    return impl_->reject(SensorId::vo, Outcome::invalid, "vo: covariance diagonal not positive");
+  if (m.stamp <= m.stamp_from)
+    return impl_->reject(SensorId::vo, Outcome::invalid,
+                         m.stamp == m.stamp_from ? "vo: zero-length interval between the two frames"
+                                                 : "vo: interval ends before it starts");
+  return impl_->add(m, 2, SensorId::vo);
+}
+
+std::optional<hal::Time> Ekf::oldestTime() const {
+  if (!impl_->base) return std::nullopt;
+  return impl_->base->t;
+}
+
+std::optional<hal::Time> Ekf::newestTime() const {
+  if (!impl_->base) return std::nullopt;
+  return impl_->newest().t;
+}
+
+std::optional<PoseEstimate> Ekf::latest() const {
+  if (!impl_->base) return std::nullopt;
+  return poseOf(impl_->newest());
+}
+
+std::optional<PoseEstimate> Ekf::poseAt(hal::Time t) const {
+  const auto& I = *impl_;
+  if (!I.base || t < I.base->t) return std::nullopt;
+  const State& newest = I.newest();
+  if (t >= newest.t) {
+    if (hal::toSeconds(t - newest.t) > I.config.max_extrapolation_s) return std::nullopt;
+    State s = newest;
+    I.predict(s, t);
+    return poseOf(s);
+  }
+  const auto later =
+      std::upper_bound(I.entries.begin(), I.entries.end(), t, [](hal::Time x, const Entry& e) { return x < e.stamp; });
+  const State& before = later == I.entries.begin() ? *I.base : std::prev(later)->posterior;
+  if (before.t == t) return poseOf(before);
+  return interpolate(poseOf(before), poseOf(later->posterior), t);
+}
+
+std::vector<PoseEstimate> Ekf::takeNewPoses() { return std::exchange(impl_->new_poses, {}); }
+
+std::array<SensorStatus, kSensorCount> Ekf::status() const {
+  auto out = impl_->status;
+  if (!impl_->base) return out;
+  const hal::Time now = impl_->newest().t;
+  for (auto& st : out) {
+    const double timeout = impl_->use(st.id).timeout_s;
+    const hal::Time since = st.last_accepted ? *st.last_accepted : *impl_->start_time;
+    st.stale = st.enabled && hal::toSeconds(now - since) > timeout;
+  }
+  return out;
+}
+
+std::uint64_t Ekf::refilteredMeasurements() const noexcept { return impl_->refiltered; }
+
+Eigen::Matrix<double, 15, 15> Ekf::stateCovariance() const { return impl_->base ? impl_->newest().P : impl_->start.P; }
+
+Eigen::Vector3d Ekf::gyroBias() const { return impl_->base ? impl_->newest().bg : Eigen::Vector3d::Zero(); }
+
+const EkfConfig& Ekf::config() const noexcept { return impl_->config; }
+
+}  // namespace tslam::estimation
