@@ -12,6 +12,7 @@ tslam_add_module(app
   SOURCES
     src/config.cpp
     src/config_yaml.cpp
+    src/config_sim.cpp
   DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph
   PRIVATE_DEPENDS yaml-cpp nlohmann_json::nlohmann_json)
 
