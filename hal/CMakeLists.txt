@@ -10,3 +10,10 @@ tslam_add_module(hal
 # Field log: MCAP writer/reader, recovery, replay (log/).
 
 # Real device backends (can/, lidar/, serial/, gpio/, usb/, camera/).
+
+# CARMEN log replay (carmen/)
+target_sources(tslam_hal PRIVATE
+  src/carmen/carmen_log.cpp
+  src/carmen/carmen_source.cpp
+  src/carmen/line_reader.cpp)
+target_link_libraries(tslam_hal PRIVATE BZip2::BZip2)

@@ -16,6 +16,7 @@ struct NameOf {
   const char* operator()(const RadiationReading&) const { return "radiation"; }
   const char* operator()(const GpioEdgeEvent&) const { return "gpio"; }
   const char* operator()(const LandmarkEvent&) const { return "landmarks"; }
+  const char* operator()(const OdometryPose&) const { return "odometry"; }
 };
 }  // namespace
 

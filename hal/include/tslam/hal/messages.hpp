@@ -30,6 +30,18 @@ struct ImuSample {
   Eigen::Vector3d linear_acceleration_m_s2 = Eigen::Vector3d::Zero();  // specific force
 };
 
+// A wheel-odometry pose integrated by the robot's base controller (CARMEN
+// ODOM, a ROS nav_msgs/Odometry): open chain, in the base's odometry frame.
+// Velocities are in the robot frame; velocity_known is false when the source
+// gives only poses.
+struct OdometryPose {
+  Time stamp{};
+  Eigen::Isometry3d T_odom_robot = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d linear_velocity_m_s = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular_velocity_rad_s = Eigen::Vector3d::Zero();
+  bool velocity_known = false;
+};
+
 // Pinhole intrinsics of a colour image with depth aligned to it.
 struct CameraIntrinsics {
   int width = 0;

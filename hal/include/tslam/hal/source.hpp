@@ -13,7 +13,7 @@
 namespace tslam::hal {
 
 using SensorMessage = std::variant<EncoderTicks, ImuSample, LidarScan, LidarPacket, RgbdFrame, RadiationReading,
-                                   GpioEdgeEvent, LandmarkEvent>;
+                                   GpioEdgeEvent, LandmarkEvent, OdometryPose>;
 
 Time stampOf(const SensorMessage& message) noexcept;
 

@@ -1,0 +1,84 @@
+#pragma once
+// Replay of a CARMEN log as a MessageSource: wheel odometry (OdometryPose) and
+// one laser's scans (LidarScan, planar: z = 0 in the laser frame), merged in
+// ipc-timestamp order. The laser's mounting is given by T_robot_laser().
+#include <filesystem>
+
+#include "tslam/hal/carmen/carmen_log.hpp"
+#include "tslam/hal/source.hpp"
+
+namespace tslam::hal::carmen {
+
+struct CarmenSourceConfig {
+  // The laser that becomes the "lidar" stream (front: FLASER, ROBOTLASER1, RAWLASER1).
+  LaserSlot laser = LaserSlot::front;
+  // Where the odometry poses come from: `automatic` takes ODOM lines when the
+  // log has any, else the robot pose embedded in the chosen laser's lines
+  // (FLASER odom_x/y/theta, ROBOTLASER robot_pose), which is the odometry at
+  // the scan's own time.
+  enum class Odometry : std::uint8_t { automatic, odom_lines, laser_lines } odometry = Odometry::automatic;
+  // FLASER/RLASER lines do not state the laser's maximum range: readings at or
+  // beyond this are "no return" (a SICK LMS reaches 80 m; logs write 81.83 or
+  // 81.91 for nothing seen). Lines with maximum_range use the smaller of both.
+  double no_return_range_m = 80.0;
+  // Readings at or below this are dropped (0 = no echo on some lasers).
+  double min_range_m = 0.0;
+};
+
+// One scan line as a planar cloud in the laser frame, without the readings
+// that are not returns. Intensity is the remission when the line has one.
+LidarScan toLidarScan(const LaserRecord& record, const CarmenSourceConfig& config);
+OdometryPose toOdometryPose(const OdometryRecord& record);
+// From the robot pose embedded in a laser line; nullopt if it has none.
+std::optional<OdometryPose> toOdometryPose(const LaserRecord& record);
+
+class CarmenSource final : public MessageSource {
+ public:
+  // Reads the whole log (a few tens of MB at most); throws CarmenLogError if
+  // it cannot be read at all. Bad lines are counted in log().bad_lines.
+  explicit CarmenSource(const std::filesystem::path& log_path, CarmenSourceConfig config = {});
+  explicit CarmenSource(LogContents log, CarmenSourceConfig config = {});
+
+  std::optional<SensorMessage> next() override;
+  std::vector<StreamHealth> health() const override;
+
+  // The chosen laser's mounting: from the first line carrying both laser and
+  // robot pose, else PARAM robot_frontlaser_offset / robot_rearlaser_offset
+  // (rear laser turned by pi), else identity.
+  const Eigen::Isometry3d& T_robot_laser() const noexcept { return T_robot_laser_; }
+  // Scan lines of the chosen laser whose own laser/robot poses disagree with
+  // T_robot_laser() by more than 1 cm or 0.5 deg (a corrected log, not a raw one).
+  std::size_t extrinsicMismatches() const noexcept { return extrinsic_mismatches_; }
+  // Lines stamped earlier than a line before them (replayed in stamp order).
+  std::size_t reorderedLines() const noexcept { return reordered_lines_; }
+
+  const LogContents& log() const noexcept { return log_; }
+  std::size_t scanCount() const noexcept { return scans_; }
+  std::size_t odometryCount() const noexcept { return odometry_; }
+  bool odometryFromLaserLines() const noexcept { return odometry_from_laser_; }
+
+ private:
+  enum class Kind : std::uint8_t { odometry_line, laser_odometry, laser_scan };
+  struct Event {
+    Time stamp;
+    Kind kind;
+    std::size_t index;
+  };
+  void buildEvents();
+  void chooseExtrinsic();
+  SensorMessage messageOf(const Event& event) const;
+
+  LogContents log_;
+  CarmenSourceConfig config_;
+  Eigen::Isometry3d T_robot_laser_ = Eigen::Isometry3d::Identity();
+  std::vector<Event> events_;
+  std::size_t cursor_ = 0;
+  std::size_t scans_ = 0, odometry_ = 0;
+  std::size_t delivered_scans_ = 0, delivered_odometry_ = 0;
+  std::optional<Time> last_scan_, last_odometry_;
+  std::size_t extrinsic_mismatches_ = 0;
+  std::size_t reordered_lines_ = 0;
+  bool odometry_from_laser_ = false;
+};
+
+}  // namespace tslam::hal::carmen
