@@ -8,6 +8,15 @@ tslam_add_module(hal
 # Simulator and device byte codecs (sim/, codec/).
 
 # Field log: MCAP writer/reader, recovery, replay (log/).
+target_sources(tslam_hal PRIVATE
+  src/log/mcap_io.cpp
+  src/log/mcap_writer.cpp
+  src/log/mcap_reader.cpp
+  src/log/message_codec.cpp
+  src/log/recorder.cpp
+  src/log/recover.cpp
+  src/log/replay_source.cpp)
+target_link_libraries(tslam_hal PRIVATE PkgConfig::ZSTD PkgConfig::LZ4 nlohmann_json::nlohmann_json)
 
 # Real device backends (can/, lidar/, serial/, gpio/, usb/, camera/).
 
