@@ -12,4 +12,5 @@ tslam_add_module(registration
     src/prepared_cloud.cpp
     src/registration_config.cpp
     src/se3.cpp
+    src/synthetic.cpp
   DEPENDS Eigen3::Eigen nanoflann::nanoflann)

@@ -141,17 +141,55 @@ double leverArm(const PreparedCloud& source) {
   return std::max(std::sqrt(sum / static_cast<double>(std::max<std::size_t>(source.size(), 1))), 1e-3);
 }
 
-void analyseConditioning(const IcpConfig& config, double lever_arm, RegistrationResult& result) {
+// The data Hessian in scaled coordinates (delta = S * scaled), normalised by
+// the inlier count, and its eigen-decomposition.
+struct Conditioning {
   Vector6d scale;
-  scale << 1, 1, 1, 1 / lever_arm, 1 / lever_arm, 1 / lever_arm;
-  const Matrix6d conditioning = scale.asDiagonal() * result.hessian * scale.asDiagonal() /
-                                static_cast<double>(std::max<std::size_t>(result.inliers, 1));
-  Eigen::SelfAdjointEigenSolver<Matrix6d> eig(conditioning);
-  result.eigenvalues = eig.eigenvalues();
-  result.eigenvectors = eig.eigenvectors();
+  Eigen::SelfAdjointEigenSolver<Matrix6d> eig;
+  Matrix6d degenerate_projector = Matrix6d::Zero();  // onto the flagged eigenvectors
+  std::vector<int> degenerate;                       // flagged eigenvector columns
+};
+
+Conditioning analyse(const Matrix6d& H, std::size_t inliers, double lever_arm, double threshold) {
+  Conditioning c;
+  c.scale << 1, 1, 1, 1 / lever_arm, 1 / lever_arm, 1 / lever_arm;
+  c.eig.compute(c.scale.asDiagonal() * H * c.scale.asDiagonal() /
+                static_cast<double>(std::max<std::size_t>(inliers, 1)));
   for (int k = 0; k < 6; ++k) {
-    if (result.eigenvalues[k] >= config.degeneracy_threshold) continue;
-    Vector6d direction = scale.asDiagonal() * result.eigenvectors.col(k);
+    if (c.eig.eigenvalues()[k] >= threshold) continue;
+    c.degenerate.push_back(k);
+    c.degenerate_projector += c.eig.eigenvectors().col(k) * c.eig.eigenvectors().col(k).transpose();
+  }
+  return c;
+}
+
+// One Gauss-Newton step, in scaled coordinates. The data's normal equations
+// are projected off the degenerate eigenvectors (solution remapping): there
+// the data's "information" is noise. Along them the prior decides, or,
+// without one, the step is zero (the guess is kept). The prior also enters
+// elsewhere as a soft term, where it is negligible against the data.
+Vector6d solveStep(const Accumulator& acc, const Conditioning& c, double data_weight, const Eigen::Isometry3d& T,
+                   const std::optional<MotionPrior>& prior) {
+  const auto S = c.scale.asDiagonal();
+  const Matrix6d keep = Matrix6d::Identity() - c.degenerate_projector;
+  Matrix6d A = keep * (data_weight * (S * acc.H * S)) * keep;
+  Vector6d b = -keep * (data_weight * (S * acc.g));
+  if (prior) {
+    const Matrix6d prior_info = S * prior->information * S;
+    const Vector6d prior_error = c.scale.cwiseInverse().asDiagonal() * logSE3(prior->T_target_source.inverse() * T);
+    A += prior_info;
+    b -= prior_info * prior_error;
+  } else {
+    A += c.degenerate_projector * (A.trace() / 6.0 + 1.0);
+  }
+  return S * A.ldlt().solve(b);
+}
+
+void reportConditioning(const Conditioning& c, RegistrationResult& result) {
+  result.eigenvalues = c.eig.eigenvalues();
+  result.eigenvectors = c.eig.eigenvectors();
+  for (int k : c.degenerate) {
+    Vector6d direction = c.scale.asDiagonal() * result.eigenvectors.col(k);
     direction.normalize();
     // A sign convention so the same direction always reads the same way.
     Eigen::Index largest = 0;
@@ -184,6 +222,7 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
 
   const Linearisation linearise(config_, source, target);
   const double data_weight = 1.0 / (config_.residual_sigma_m * config_.residual_sigma_m);
+  const double lever_arm = leverArm(source);
   Eigen::Isometry3d T = T_target_source_guess;
   Accumulator acc;
   double previous_error = std::numeric_limits<double>::infinity();
@@ -201,14 +240,8 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
     if (result.converged || iteration == config_.max_iterations) break;
     previous_error = error;
 
-    Matrix6d A = data_weight * acc.H;
-    Vector6d b = -data_weight * acc.g;
-    if (prior) {
-      const Vector6d prior_error = logSE3(prior->T_target_source.inverse() * T);
-      A += prior->information;
-      b -= prior->information * prior_error;
-    }
-    const Vector6d delta = A.ldlt().solve(b);
+    const Conditioning conditioning = analyse(acc.H, acc.inliers, lever_arm, config_.degeneracy_threshold);
+    const Vector6d delta = solveStep(acc, conditioning, data_weight, T, prior);
     if (!delta.allFinite()) {
       result.failure = "singular normal equations at iteration " + std::to_string(iteration);
       break;
@@ -225,7 +258,7 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
   result.hessian = acc.H;
   const double sigma = std::max(result.rmse_m, config_.residual_sigma_m);
   result.information = acc.H / (sigma * sigma);
-  if (acc.inliers > 0) analyseConditioning(config_, leverArm(source), result);
+  if (acc.inliers > 0) reportConditioning(analyse(acc.H, acc.inliers, lever_arm, config_.degeneracy_threshold), result);
   if (!result.ok()) result.converged = false;
   result.register_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   return result;

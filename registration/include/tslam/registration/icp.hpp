@@ -4,15 +4,17 @@
 // fixed-size chunks summed in chunk order, so the result is bit-identical for
 // any thread count.
 //
-// Prior fusion: a soft prior. The prior's residual log(T_prior^-1 T) enters
-// the normal equations with its information next to the data term
-// H / residual_sigma_m^2 (a MAP estimate). Along directions the data
-// constrains, the data's information is orders of magnitude larger and the
-// prior changes nothing measurable; along degenerate ones (a featureless
-// corridor's axis) the data's is ~0 and the prior holds. Chosen over solution
-// remapping (projecting the update off the degenerate eigenvectors), which
-// needs a hard eigenvalue threshold that flips behaviour discontinuously and
-// throws away weak but real constraints; the soft prior degrades smoothly.
+// Degenerate directions and the prior: each iteration flags the eigenvectors
+// of the data's conditioning matrix (see RegistrationResult) whose eigenvalue
+// is below degeneracy_threshold, and projects the data's normal equations off
+// them (solution remapping, Zhang, Kaess & Singh, ICRA 2016): along those
+// directions the data's apparent information is sensor noise. There the prior
+// (the EKF increment, with its information) sets the solution; without a
+// prior the guess is kept. The prior also enters the other directions as a
+// soft MAP term, next to the data's H / residual_sigma_m^2, where it is
+// negligible. A soft prior alone was measured to fail: in a featureless
+// tunnel the noise-made axial "information" of the data outweighed the EKF's
+// by ~1000x and the estimate stayed 1.01 m off (docs/benchmarks.md).
 #include "tslam/registration/registration.hpp"
 
 namespace tslam::registration {
@@ -25,8 +27,10 @@ struct IcpConfig {
   // Correspondences: nearest target point within this distance...
   double max_correspondence_distance_m = 1.0;
   // ...whose normal is within this angle of the transformed source normal
-  // (180 disables the check).
-  double max_normal_angle_deg = 45.0;
+  // (180 disables the check; 90 rejects opposite-facing surfaces such as the
+  // two sides of a thin wall). Off by default: on the KITTI pair any check
+  // below 180 made the result slightly worse (docs/benchmarks.md).
+  double max_normal_angle_deg = 180.0;
   // ...and whose planarity is at least this (point-to-plane only; 0 disables).
   double min_target_planarity = 0.0;
   RobustKernel kernel = RobustKernel::Huber;

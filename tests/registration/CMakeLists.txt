@@ -1,0 +1,38 @@
+tslam_add_test_suite(tslam_registration_tests
+  SOURCES
+    test_cloud_io.cpp
+    test_filters_normals.cpp
+    test_icp.cpp
+  DEPENDS tslam::registration)
+
+# Our ICP against PCL's and Open3D's point-to-plane ICP, in one process on
+# the same input. The peers are optional: each is compiled in only if found.
+tslam_add_benchmark(tslam_registration_bench
+  SOURCES bench_registration.cpp
+  DEPENDS tslam::registration)
+if(TARGET tslam_registration_bench)
+  # Debian's PCL config loads VTK, whose targets name MPI::MPI_C (a C target).
+  include(CheckLanguage)
+  check_language(C)
+  if(CMAKE_C_COMPILER)
+    enable_language(C)
+    find_package(MPI QUIET COMPONENTS C)
+  endif()
+  find_package(PCL 1.10 QUIET COMPONENTS common kdtree search features registration)
+  if(PCL_FOUND)
+    target_sources(tslam_registration_bench PRIVATE bench_peer_pcl.cpp)
+    target_compile_definitions(tslam_registration_bench PRIVATE TSLAM_HAVE_PCL=1)
+    # gcc 12 -O3 reports false array-bounds errors inside PCL's and Eigen's
+    # templates instantiated here.
+    set_source_files_properties(bench_peer_pcl.cpp PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+    target_include_directories(tslam_registration_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(tslam_registration_bench PRIVATE ${PCL_LIBRARIES})
+  endif()
+  find_package(Open3D QUIET)
+  find_package(OpenMP QUIET)
+  if(Open3D_FOUND AND OpenMP_CXX_FOUND)
+    target_sources(tslam_registration_bench PRIVATE bench_peer_open3d.cpp)
+    target_compile_definitions(tslam_registration_bench PRIVATE TSLAM_HAVE_OPEN3D=1)
+    target_link_libraries(tslam_registration_bench PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
+  endif()
+endif()
