@@ -10,3 +10,4 @@ target_compile_definitions(tslam_log_tests PRIVATE
   TSLAM_LOG_NPM_DIR="${CMAKE_CURRENT_BINARY_DIR}/npm"
   TSLAM_LOG_CHECK_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/check_mcap.mjs")
 
+tslam_add_benchmark(bench_log SOURCES bench_log.cpp DEPENDS tslam::hal)
