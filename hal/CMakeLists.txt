@@ -6,6 +6,17 @@ tslam_add_module(hal
   DEPENDS Eigen3::Eigen Threads::Threads)
 
 # Simulator and device byte codecs (sim/, codec/).
+target_sources(tslam_hal PRIVATE
+  src/codec/vlp16.cpp
+  src/codec/wheel_can.cpp
+  src/codec/xsens_mt.cpp
+  src/sim/reference_line.cpp
+  src/sim/world.cpp
+  src/sim/world_build.cpp
+  src/sim/world_cast.cpp
+  src/sim/trajectory.cpp
+  src/sim/sensor_models.cpp
+  src/sim/simulator.cpp)
 
 # Field log: MCAP writer/reader, recovery, replay (log/).
 target_sources(tslam_hal PRIVATE

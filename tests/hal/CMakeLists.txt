@@ -2,4 +2,7 @@ tslam_add_test_suite(tslam_hal_tests
   SOURCES
     test_time_and_messages.cpp
     test_scripted_device.cpp
+    test_codec_devices.cpp
+    test_sim_world.cpp
+    test_sim_sensors.cpp
   DEPENDS tslam::hal)

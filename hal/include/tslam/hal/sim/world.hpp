@@ -117,6 +117,7 @@ class World {
   std::size_t primitiveCount() const noexcept;
 
   struct Impl;
+  const Impl& impl() const noexcept;  // for the simulator's sensor models (hal/src/sim)
 
  private:
   std::unique_ptr<Impl> impl_;
