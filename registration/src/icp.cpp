@@ -133,16 +133,10 @@ class Linearisation {
   double min_cos_;
 };
 
-// RMS distance of the source points from their origin: the lever arm that
-// converts a rotation into a displacement for the conditioning matrix.
-double leverArm(const PreparedCloud& source) {
-  double sum = 0.0;
-  for (const auto& p : source.positions()) sum += p.cast<double>().squaredNorm();
-  return std::max(std::sqrt(sum / static_cast<double>(std::max<std::size_t>(source.size(), 1))), 1e-3);
-}
-
-// The data Hessian in scaled coordinates (delta = S * scaled), normalised by
-// the inlier count, and its eigen-decomposition.
+// The data Hessian normalised by the inlier count, in scaled coordinates
+// (delta = S * scaled; S = I: rotations in radians count as displacements at
+// 1 m), and its eigen-decomposition. S stays explicit so a per-axis scaling
+// is a one-line change.
 struct Conditioning {
   Vector6d scale;
   Eigen::SelfAdjointEigenSolver<Matrix6d> eig;
@@ -150,9 +144,9 @@ struct Conditioning {
   std::vector<int> degenerate;                       // flagged eigenvector columns
 };
 
-Conditioning analyse(const Matrix6d& H, std::size_t inliers, double lever_arm, double threshold) {
+Conditioning analyse(const Matrix6d& H, std::size_t inliers, double threshold) {
   Conditioning c;
-  c.scale << 1, 1, 1, 1 / lever_arm, 1 / lever_arm, 1 / lever_arm;
+  c.scale = Vector6d::Ones();
   c.eig.compute(c.scale.asDiagonal() * H * c.scale.asDiagonal() /
                 static_cast<double>(std::max<std::size_t>(inliers, 1)));
   for (int k = 0; k < 6; ++k) {
@@ -222,7 +216,6 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
 
   const Linearisation linearise(config_, source, target);
   const double data_weight = 1.0 / (config_.residual_sigma_m * config_.residual_sigma_m);
-  const double lever_arm = leverArm(source);
   Eigen::Isometry3d T = T_target_source_guess;
   Accumulator acc;
   double previous_error = std::numeric_limits<double>::infinity();
@@ -240,7 +233,7 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
     if (result.converged || iteration == config_.max_iterations) break;
     previous_error = error;
 
-    const Conditioning conditioning = analyse(acc.H, acc.inliers, lever_arm, config_.degeneracy_threshold);
+    const Conditioning conditioning = analyse(acc.H, acc.inliers, config_.degeneracy_threshold);
     const Vector6d delta = solveStep(acc, conditioning, data_weight, T, prior);
     if (!delta.allFinite()) {
       result.failure = "singular normal equations at iteration " + std::to_string(iteration);
@@ -258,7 +251,7 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
   result.hessian = acc.H;
   const double sigma = std::max(result.rmse_m, config_.residual_sigma_m);
   result.information = acc.H / (sigma * sigma);
-  if (acc.inliers > 0) reportConditioning(analyse(acc.H, acc.inliers, lever_arm, config_.degeneracy_threshold), result);
+  if (acc.inliers > 0) reportConditioning(analyse(acc.H, acc.inliers, config_.degeneracy_threshold), result);
   if (!result.ok()) result.converged = false;
   result.register_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   return result;

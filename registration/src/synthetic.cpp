@@ -73,14 +73,14 @@ PointCloud corridorScan(double length_m, double width_m, double height_m, bool w
                {Eigen::Vector3d(x0, -y0, 0), along, Eigen::Vector3d(0, 0, height_m)}});
   if (!with_features) return sampler.take();
   // Irregularly spaced wall boxes (cabinets, monitors) and door-frame posts.
-  const double positions[] = {-11.3, -6.8, -2.9, 1.7, 4.4, 9.1, 13.6};
+  const double positions[] = {-15.2, -11.3, -8.4, -6.8, -2.9, 1.7, 4.4, 6.9, 9.1, 13.6, 16.2};
   for (std::size_t k = 0; k < std::size(positions); ++k) {
     const double x = positions[k];
-    const double side = (k % 2 == 0) ? y0 : -y0 - 0.35;
-    sampler.add(boxFaces(Eigen::Vector3d(x, side, 0.4), Eigen::Vector3d(x + 0.6 + 0.1 * k, side + 0.35, 1.6)));
+    const double side = (k % 2 == 0) ? y0 : -y0 - 0.5;
+    sampler.add(boxFaces(Eigen::Vector3d(x, side, 0.4), Eigen::Vector3d(x + 0.6 + 0.1 * k, side + 0.5, 1.8)));
     if (k % 3 == 0) {
-      sampler.add(boxFaces(Eigen::Vector3d(x + 2.0, y0, 0), Eigen::Vector3d(x + 2.2, y0 + 0.25, height_m)));
-      sampler.add(boxFaces(Eigen::Vector3d(x + 2.0, -y0 - 0.25, 0), Eigen::Vector3d(x + 2.2, -y0, height_m)));
+      sampler.add(boxFaces(Eigen::Vector3d(x + 2.0, y0, 0), Eigen::Vector3d(x + 2.3, y0 + 0.4, height_m)));
+      sampler.add(boxFaces(Eigen::Vector3d(x + 2.0, -y0 - 0.4, 0), Eigen::Vector3d(x + 2.3, -y0, height_m)));
     }
   }
   return sampler.take();

@@ -1,1 +1,175 @@
+// ICP on synthetic scenes with known transforms: recovery, degeneracy,
+// prior fusion, thread-count independence, failures; and the real pair once.
 #include <catch2/catch.hpp>
+#include <fstream>
+
+#include "test_support.hpp"
+#include "tslam/registration/cloud_io.hpp"
+#include "tslam/registration/registration_config.hpp"
+#include "tslam/registration/se3.hpp"
+#include "tslam/registration/synthetic.hpp"
+
+namespace reg = tslam::registration;
+
+namespace {
+
+const Eigen::Isometry3d kWorldTarget(Eigen::Translation3d(0.0, 0.0, 1.2));
+
+Eigen::Isometry3d motion(double x, double y, double yaw_deg) {
+  return Eigen::Isometry3d(Eigen::Translation3d(x, y, 0.02) *
+                           Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitX()));
+}
+
+struct Scene {
+  reg::PreparedCloud source, target;
+  Eigen::Isometry3d T_target_source;
+};
+
+// target seen from kWorldTarget, source from kWorldTarget * T_target_source.
+template <typename Scan>
+Scene makeScene(Scan scan, const Eigen::Isometry3d& T_target_source) {
+  reg::SamplingConfig sampling;
+  sampling.voxel_m = 0.25;
+  reg::synthetic::ScanConfig config;
+  config.spacing_m = 0.12;
+  const reg::PointCloud target = scan(kWorldTarget, config);
+  config.seed = 2;
+  const reg::PointCloud source = scan(kWorldTarget * T_target_source, config);
+  return {reg::PreparedCloud::build(source, sampling, {}), reg::PreparedCloud::build(target, sampling, {}),
+          T_target_source};
+}
+
+Scene room(const Eigen::Isometry3d& T) {
+  return makeScene([](const auto& pose, const auto& c) { return reg::synthetic::roomScan({10, 7, 3}, pose, c); }, T);
+}
+
+Scene corridor(bool features, const Eigen::Isometry3d& T) {
+  return makeScene(
+      [features](const auto& pose, const auto& c) { return reg::synthetic::corridorScan(40, 4, 3, features, pose, c); },
+      T);
+}
+
+void requireClose(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth, double t_m, double r_deg) {
+  const auto e = reg::poseError(estimate, truth);
+  INFO("error " << e.translation_m << " m, " << e.rotation_deg << " deg");
+  REQUIRE(e.translation_m < t_m);
+  REQUIRE(e.rotation_deg < r_deg);
+}
+
+}  // namespace
+
+TEST_CASE("ICP recovers a known transform in a room, not degenerate") {
+  const Scene s = room(motion(0.4, -0.2, 6.0));
+  const auto result = reg::IcpRegistration{}.align(s.source, s.target, Eigen::Isometry3d::Identity());
+  REQUIRE(result.ok());
+  CHECK(result.converged);
+  requireClose(result.T_target_source, s.T_target_source, 0.02, 0.2);
+  CHECK(result.fitness > 0.8);
+  CHECK(result.rmse_m < 0.03);
+  CHECK_FALSE(result.degenerate());
+  CHECK(result.eigenvalues.minCoeff() > 0.01);
+}
+
+TEST_CASE("ICP recovers a known transform in a corridor with features, not degenerate") {
+  const Scene s = corridor(true, motion(0.6, 0.1, 3.0));
+  const auto result = reg::IcpRegistration{}.align(s.source, s.target, Eigen::Isometry3d::Identity());
+  REQUIRE(result.ok());
+  requireClose(result.T_target_source, s.T_target_source, 0.03, 0.2);
+  CHECK_FALSE(result.degenerate());
+}
+
+TEST_CASE("point-to-point ICP also recovers the room transform") {
+  const Scene s = room(motion(0.2, 0.1, 3.0));
+  reg::IcpConfig config;
+  config.metric = reg::IcpMetric::PointToPoint;
+  config.max_iterations = 60;
+  const auto result = reg::IcpRegistration(config).align(s.source, s.target, Eigen::Isometry3d::Identity());
+  REQUIRE(result.ok());
+  requireClose(result.T_target_source, s.T_target_source, 0.05, 0.5);
+}
+
+TEST_CASE("a featureless corridor is flagged degenerate along its axis, and the guess is kept there") {
+  const Scene s = corridor(false, motion(0.8, 0.1, 2.0));
+  const auto result = reg::IcpRegistration{}.align(s.source, s.target, Eigen::Isometry3d::Identity());
+  REQUIRE(result.ok());
+  REQUIRE(result.degenerate_directions.size() == 1);
+  const reg::Vector6d axis = result.degenerate_directions[0];
+  CHECK(std::abs(axis[0]) > 0.99);  // translation along x, the corridor axis
+  // Observable parts recovered; along the axis the identity guess is kept.
+  const Eigen::Isometry3d residual = s.T_target_source.inverse() * result.T_target_source;
+  CHECK(std::abs(residual.translation().x() + 0.8) < 0.05);
+  CHECK(std::abs(residual.translation().y()) < 0.03);
+  CHECK(reg::poseError(residual, Eigen::Isometry3d(Eigen::Translation3d(residual.translation()))).rotation_deg < 0.3);
+}
+
+TEST_CASE("the prior holds along the degenerate direction") {
+  const Scene s = corridor(false, motion(0.8, 0.1, 2.0));
+  // The EKF increment: 5 cm off along the axis, 0.1 m / 0.1 rad standard deviation.
+  const reg::MotionPrior prior{s.T_target_source * Eigen::Translation3d(0.05, 0, 0), reg::Matrix6d::Identity() * 100};
+  const auto result = reg::IcpRegistration{}.align(s.source, s.target, Eigen::Isometry3d::Identity(), prior);
+  REQUIRE(result.ok());
+  CHECK(result.prior_used);
+  REQUIRE(result.degenerate());
+  const Eigen::Isometry3d from_prior = prior.T_target_source.inverse() * result.T_target_source;
+  CHECK(std::abs(from_prior.translation().x()) < 0.01);  // kept the prior's axial position
+  requireClose(result.T_target_source, s.T_target_source, 0.07, 0.3);
+}
+
+TEST_CASE("the result is identical for 1 and 4 threads") {
+  const Scene s = room(motion(0.3, 0.2, 4.0));
+  reg::IcpConfig one, four;
+  four.threads = 4;
+  const auto a = reg::IcpRegistration(one).align(s.source, s.target, Eigen::Isometry3d::Identity());
+  const auto b = reg::IcpRegistration(four).align(s.source, s.target, Eigen::Isometry3d::Identity());
+  CHECK(a.T_target_source.matrix() == b.T_target_source.matrix());
+  CHECK(a.hessian == b.hessian);
+  CHECK(a.iterations == b.iterations);
+  CHECK(a.rmse_m == b.rmse_m);
+}
+
+TEST_CASE("an empty, tiny or far-away cloud gives a failed result with a reason") {
+  const Scene s = room(Eigen::Isometry3d::Identity());
+  const reg::IcpRegistration icp;
+  const auto empty = reg::PreparedCloud::build(reg::PointCloud{}, reg::NormalConfig{});
+  auto result = icp.align(empty, s.target, Eigen::Isometry3d::Identity());
+  CHECK_FALSE(result.ok());
+  CHECK_FALSE(result.converged);
+  CHECK_THAT(result.failure, Catch::Matchers::Contains("source cloud has 0 points"));
+
+  reg::PointCloud few;
+  for (int i = 0; i < 5; ++i) few.positions.emplace_back(1.0f * i, 0.0f, 0.0f);
+  result = icp.align(s.source, reg::PreparedCloud::build(few, reg::NormalConfig{}), Eigen::Isometry3d::Identity());
+  CHECK_THAT(result.failure, Catch::Matchers::Contains("target cloud has 5 points"));
+
+  result = icp.align(s.source, s.target, Eigen::Isometry3d(Eigen::Translation3d(100, 0, 0)));
+  CHECK_THAT(result.failure, Catch::Matchers::Contains("correspondences"));
+  CHECK_FALSE(result.converged);
+}
+
+TEST_CASE("the configured method is built by name") {
+  reg::RegistrationConfig config;
+  CHECK(reg::makeRegistration(config)->name() == "icp");
+  config.method = "magic";
+  CHECK_THROWS_WITH(reg::makeRegistration(config), Catch::Matchers::Contains("'magic' is unknown"));
+}
+
+TEST_CASE("the real KITTI pair registers from the identity within 3 cm and 0.5 deg of the reference") {
+  const auto data = tslam::test::dataDir();
+  if (!data) TSLAM_SKIP("shared data not found (TSLAM_DATA_DIR)");
+  const auto dir = *data / "scans/kitti_pair";
+  std::ifstream in(dir / "T_target_source.txt");
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 16; ++i) in >> m(i / 4, i % 4);
+  REQUIRE(in);
+  const reg::RegistrationConfig config;
+  const auto source =
+      reg::PreparedCloud::build(reg::readCloud(dir / "source.ply").cloud, config.sampling, config.normals);
+  const auto target =
+      reg::PreparedCloud::build(reg::readCloud(dir / "target.ply").cloud, config.sampling, config.normals);
+  const auto result = reg::makeRegistration(config)->align(source, target, Eigen::Isometry3d::Identity());
+  REQUIRE(result.ok());
+  CHECK(result.converged);
+  requireClose(result.T_target_source, Eigen::Isometry3d(m), 0.03, 0.5);
+  CHECK_FALSE(result.degenerate());
+}

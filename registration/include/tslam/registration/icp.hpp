@@ -45,7 +45,9 @@ struct IcpConfig {
   // failed result.
   int min_points = 20;
   // Eigenvalues of the conditioning matrix (see RegistrationResult) below
-  // this flag a degenerate direction.
+  // this flag a degenerate direction: 0.01 means fewer than ~1% of the
+  // inliers constrain it (a featureless tunnel's axis measures ~0.002, the
+  // KITTI pair's weakest direction ~0.03).
   double degeneracy_threshold = 0.01;
   // Standard deviation of a residual, metres: weights the data against the
   // prior, and floors the RMSE when computing the result's information.

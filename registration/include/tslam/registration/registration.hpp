@@ -40,15 +40,15 @@ struct RegistrationResult {
   // hessian / sigma^2 with sigma = max(rmse_m, IcpConfig::residual_sigma_m):
   // the match's information, for graph edge weights.
   Matrix6d information = Matrix6d::Zero();
-  // Eigen-decomposition of the conditioning matrix S H S / inliers, where
-  // S = diag(1,1,1,1/L,1/L,1/L) and L the RMS source point range: rotations
-  // are measured as displacements at distance L, so all six eigenvalues are
-  // mean squared constraint strengths in [0, ~1]. Ascending; vectors are
-  // columns, in scaled coordinates.
+  // Eigen-decomposition of the conditioning matrix hessian / inliers: the
+  // mean squared constraint strength per direction (translations in m,
+  // rotations in rad counted at a 1 m lever arm; a plane's normal direction
+  // scores up to 1). Ascending; vectors are columns.
   Vector6d eigenvalues = Vector6d::Zero();
   Matrix6d eigenvectors = Matrix6d::Identity();
-  // Unit tangent directions (unscaled convention above) whose eigenvalue is
-  // below the degeneracy threshold: the data does not constrain them.
+  // Unit tangent directions whose eigenvalue is below the degeneracy
+  // threshold: the data does not constrain them (a featureless corridor's
+  // axis: [1 0 0 0 0 0] in a corridor along source x).
   std::vector<Vector6d> degenerate_directions;
   bool prior_used = false;
   // Why registration failed (empty or tiny cloud, no correspondences, ...);
