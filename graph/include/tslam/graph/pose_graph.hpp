@@ -92,7 +92,8 @@ struct OptimizeSummary {
   int accepted_steps = 0;
   double solve_ms = 0.0;  // wall time of optimize()
   Termination termination = Termination::kMaxIterations;
-  bool reused_symbolic = false;       // sparsity analysis reused from the previous call
+  bool reused_symbolic = false;       // structure unchanged: pattern and symbolic factorisation reused
+  bool reused_ordering = false;       // only appended: previous ordering kept, new vertices placed last
   std::vector<VertexId> gauge_fixed;  // vertices held fixed because their component had no anchor
 };
 
@@ -153,8 +154,10 @@ class PoseGraph {
   // and column are zero).
   std::vector<Eigen::Matrix3d> positionCovariancesWorld(const std::vector<VertexId>& ids) const;
 
- private:
+  // The solver's state kept between optimize() calls (lm_solver.cpp).
   struct SolverCache;
+
+ private:
   void invalidateStructure();
 
   Dimension dimension_;

@@ -1,0 +1,182 @@
+// tslam_graph_bench_solvers [DATA_DIR]: our sparse LM against Ceres (when
+// built with it) on the public pose-graph benchmarks, in the same run, from
+// the same initial estimate with the same residual (g2o convention); then
+// SE-Sync's objective F at our solution against the published F*; then the
+// false-loop-closure robustness experiment. Prints tables; not a unit test.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+
+#include "tslam/graph/g2o_io.hpp"
+#include "tslam/graph/initialisation.hpp"
+#include "tslam/graph/sesync.hpp"
+
+#ifdef TSLAM_HAVE_CERES
+#include "ceres_peer.hpp"
+#endif
+
+namespace fs = std::filesystem;
+using namespace tslam::graph;
+
+namespace {
+
+fs::path dataDir(int argc, char** argv) {
+  if (argc > 1) return argv[1];
+  if (const char* env = std::getenv("TSLAM_DATA_DIR")) return env;
+  return fs::path(TSLAM_SOURCE_DIR) / "../../shared/data";
+}
+
+// F* from reference.tsv (quantity sesync_optimal_objective), by file name.
+std::map<std::string, double> publishedOptima(const fs::path& data) {
+  std::map<std::string, double> out;
+  std::ifstream in(data / "reference.tsv");
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string dataset, file, quantity, value;
+    std::getline(fields, dataset, '\t'), std::getline(fields, file, '\t');
+    std::getline(fields, quantity, '\t'), std::getline(fields, value, '\t');
+    if (quantity == "sesync_optimal_objective") out[fs::path(file).filename().string()] = std::stod(value);
+  }
+  return out;
+}
+
+double millisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+const std::vector<std::string> kDatasets{"intel.g2o",
+                                         "MIT.g2o",
+                                         "CSAIL.g2o",
+                                         "manhattan.g2o",
+                                         "kitti_00.g2o",
+                                         "kitti_05.g2o",
+                                         "smallGrid3D.g2o",
+                                         "sphere2500.g2o",
+                                         "torus3D.g2o",
+                                         "parking-garage.g2o",
+                                         "sphere_bignoise_vertex3.g2o"};
+
+void compareWithCeres(const fs::path& dir) {
+  std::printf("\n== chi2 (g2o convention) and wall time, from the file's initial estimate ==\n");
+  std::printf("%-28s %6s %6s %12s | %14s %4s %9s | %14s %4s %9s | %9s %10s\n", "dataset", "V", "E", "chi2 init",
+              "ours chi2", "it", "ours ms", "ceres chi2", "it", "ceres ms", "ms ratio", "chi2 rel");
+  for (const std::string& name : kDatasets) {
+    if (!fs::exists(dir / name)) continue;
+    const G2oFile file = readG2o(dir / name);
+    PoseGraph ours = file.graph;
+    const OptimizeSummary s = ours.optimize();
+    std::printf("%-28s %6zu %6zu %12.6g | %14.8g %4d %9.1f |", name.c_str(), ours.vertices().size(),
+                ours.edges().size(), s.chi2_initial, s.chi2_final, s.iterations, s.solve_ms);
+#ifdef TSLAM_HAVE_CERES
+    PoseGraph peer = file.graph;
+    const CeresResult c = solveWithCeres(peer, s.gauge_fixed);
+    std::printf(" %14.8g %4d %9.1f | %9.3f %10.2e\n", peer.chi2(), c.iterations, c.solve_ms, s.solve_ms / c.solve_ms,
+                (s.chi2_final - peer.chi2()) / peer.chi2());
+#else
+    std::printf(" %14s %4s %9s | %9s %10s\n", "(no Ceres)", "-", "-", "-", "-");
+#endif
+  }
+}
+
+void compareWithSesync(const fs::path& data) {
+  const auto optima = publishedOptima(data);
+  std::printf("\n== SE-Sync objective F at our solution (--sesync-weights) vs published F* ==\n");
+  std::printf("%-22s %10s | %12s %10s %8s | %12s %10s %8s\n", "dataset", "F*", "F (file)", "rel", "ms", "F (chordal)",
+              "rel", "ms");
+  for (const auto& [name, F_star] : optima) {
+    if (!fs::exists(data / "posegraph" / name)) continue;
+    const G2oFile file = readG2o(data / "posegraph" / name);
+    std::printf("%-22s %10.4g |", name.c_str(), F_star);
+    for (bool chordal : {false, true}) {
+      PoseGraph g = file.graph;
+      applySesyncWeights(g);
+      const auto start = std::chrono::steady_clock::now();
+      if (chordal) chordalInitialise(g);
+      g.optimize();
+      const double F = sesyncObjective(g, file.graph);
+      std::printf(" %12.6g %10.2e %8.1f |", F, (F - F_star) / F_star, millisecondsSince(start));
+    }
+    std::printf("\n");
+  }
+}
+
+// 10% extra loop closures between random vertex pairs, measurements drawn
+// far from the truth, information copied from a real loop closure.
+PoseGraph withFalseLoopClosures(const PoseGraph& clean, std::mt19937& rng) {
+  PoseGraph g = clean;
+  const std::size_t n = g.vertices().size(), extra = g.edges().size() / 10;
+  std::uniform_int_distribution<std::size_t> pick(0, n - 1), pick_edge(0, g.edges().size() - 1);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const bool planar = g.dimension() == Dimension::kSE2;
+  for (std::size_t added = 0; added < extra;) {
+    const std::size_t a = pick(rng), b = pick(rng);
+    if (a == b || (a > b ? a - b : b - a) < 10) continue;
+    Edge e = clean.edges()[pick_edge(rng)];
+    e.from = g.vertices()[a].id, e.to = g.vertices()[b].id, e.kind = EdgeKind::kLoopClosure;
+    e.T_from_to = Eigen::Isometry3d::Identity();
+    e.T_from_to.translation() << noise(rng), noise(rng), planar ? 0.0 : noise(rng);
+    e.T_from_to.linear() = Eigen::AngleAxisd(noise(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    g.addEdge(e);
+    ++added;
+  }
+  return g;
+}
+
+std::pair<double, double> positionDeviation(const PoseGraph& a, const PoseGraph& b) {
+  double sum_sq = 0.0, worst = 0.0;
+  for (const Vertex& v : a.vertices()) {
+    const double d = (v.T_world_vertex.translation() - b.estimate(v.id).translation()).norm();
+    sum_sq += d * d, worst = std::max(worst, d);
+  }
+  return {std::sqrt(sum_sq / static_cast<double>(a.vertices().size())), worst};
+}
+
+void robustness(const fs::path& dir) {
+  std::printf("\n== 10%% random false loop closures: deviation from the clean solution (m) ==\n");
+  std::printf("%-22s %6s | %-8s %10s %10s %8s\n", "dataset", "false", "kernel", "RMS", "max", "ms");
+  for (const std::string& name : {std::string("intel.g2o"), std::string("manhattan.g2o"), std::string("sphere2500.g2o"),
+                                  std::string("parking-garage.g2o")}) {
+    if (!fs::exists(dir / name)) continue;
+    const G2oFile file = readG2o(dir / name);
+    PoseGraph clean = file.graph;
+    clean.setFixed(clean.vertices().front().id, true);
+    clean.optimize();
+    std::mt19937 rng(2024);
+    PoseGraph corrupted = withFalseLoopClosures(file.graph, rng);
+    corrupted.setFixed(corrupted.vertices().front().id, true);
+    for (const auto& [label, kernel] :
+         {std::pair{"none", RobustKernel{}}, std::pair{"dcs", RobustKernel{KernelType::kDcs, 1.0}},
+          std::pair{"cauchy", RobustKernel{KernelType::kCauchy, 1.0}}}) {
+      PoseGraph g = corrupted;
+      g.setKernel(EdgeKind::kLoopClosure, kernel);
+      const OptimizeSummary s = g.optimize();
+      const auto [rms, worst] = positionDeviation(clean, g);
+      std::printf("%-22s %6zu | %-8s %10.4f %10.4f %8.1f\n", name.c_str(),
+                  corrupted.edges().size() - clean.edges().size(), label, rms, worst, s.solve_ms);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const fs::path data = dataDir(argc, argv);
+  if (!fs::exists(data / "posegraph")) {
+    std::fprintf(stderr, "no pose-graph data under %s (give DATA_DIR or set TSLAM_DATA_DIR)\n", data.c_str());
+    return 1;
+  }
+  try {
+    compareWithCeres(data / "posegraph");
+    compareWithSesync(data);
+    robustness(data / "posegraph");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,90 @@
+// Analytic Jacobians of the g2o-convention errors against central differences
+// of the solver's own retraction, and robust kernel weights against rho'.
+#include <catch2/catch.hpp>
+
+#include "graph_test_util.hpp"
+#include "tslam/graph/residuals.hpp"
+#include "tslam/graph/robust_kernel.hpp"
+
+using namespace tslam::graph;
+
+namespace {
+
+template <class Pose, int D, class ErrorFn>
+Eigen::Matrix<double, D, D> numericJacobian(const Pose& p, ErrorFn&& error) {
+  constexpr double h = 1e-6;
+  Eigen::Matrix<double, D, D> J;
+  for (int k = 0; k < D; ++k) {
+    Eigen::Matrix<double, D, 1> d = Eigen::Matrix<double, D, 1>::Zero();
+    d[k] = h;
+    J.col(k) = (error(retract(p, d)) - error(retract(p, (-d).eval()))) / (2 * h);
+  }
+  return J;
+}
+
+}  // namespace
+
+TEST_CASE("SE(3) edge Jacobians match numerical differentiation") {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Se3Pose Ti = toSe3(test::randomPose(rng)), Tj = toSe3(test::randomPose(rng));
+    // Measurements near and far from the current relative pose.
+    const Eigen::Isometry3d near = fromSe3(Ti).inverse() * fromSe3(Tj) * test::perturbation(rng, 0.1, 0.2);
+    const Se3Pose Z = toSe3(trial % 2 ? near : test::randomPose(rng));
+    Matrix6d Ji, Jj;
+    se3Error(Ti, Tj, Z, &Ji, &Jj);
+    const auto Ji_num = numericJacobian<Se3Pose, 6>(Ti, [&](const Se3Pose& p) { return se3Error(p, Tj, Z); });
+    const auto Jj_num = numericJacobian<Se3Pose, 6>(Tj, [&](const Se3Pose& p) { return se3Error(Ti, p, Z); });
+    INFO("trial " << trial);
+    CHECK((Ji - Ji_num).cwiseAbs().maxCoeff() < 1e-6);
+    CHECK((Jj - Jj_num).cwiseAbs().maxCoeff() < 1e-6);
+  }
+}
+
+TEST_CASE("SE(2) edge Jacobians match numerical differentiation") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Se2Pose Ti{{u(rng), u(rng)}, u(rng)}, Tj{{u(rng), u(rng)}, u(rng)};
+    const Se2Pose Z{{u(rng), u(rng)}, u(rng)};
+    Eigen::Matrix3d Ji, Jj;
+    se2Error(Ti, Tj, Z, &Ji, &Jj);
+    const auto Ji_num = numericJacobian<Se2Pose, 3>(Ti, [&](const Se2Pose& p) { return se2Error(p, Tj, Z); });
+    const auto Jj_num = numericJacobian<Se2Pose, 3>(Tj, [&](const Se2Pose& p) { return se2Error(Ti, p, Z); });
+    INFO("trial " << trial);
+    CHECK((Ji - Ji_num).cwiseAbs().maxCoeff() < 1e-6);
+    CHECK((Jj - Jj_num).cwiseAbs().maxCoeff() < 1e-6);
+  }
+}
+
+TEST_CASE("SE(3) error is g2o's translation in the measurement frame and quaternion vector part") {
+  std::mt19937 rng(3);
+  const Eigen::Isometry3d Ti = test::randomPose(rng), Tj = test::randomPose(rng), Z = test::randomPose(rng);
+  const Vector6d e = se3Error(toSe3(Ti), toSe3(Tj), toSe3(Z));
+  const Eigen::Isometry3d E = Z.inverse() * Ti.inverse() * Tj;
+  Eigen::Quaterniond q(E.linear());
+  if (q.w() < 0) q.coeffs() *= -1;
+  CHECK((e.head<3>() - E.translation()).norm() < 1e-12);
+  CHECK((e.tail<3>() - q.vec()).norm() < 1e-12);
+  CHECK(se3Error(toSe3(Ti), toSe3(Ti * Z), toSe3(Z)).norm() < 1e-12);
+}
+
+TEST_CASE("SE(2) error wraps the angle into the half-open interval from -pi to pi") {
+  const Se2Pose Ti{{0, 0}, 3.0}, Tj{{0, 0}, -3.0}, Z{{0, 0}, 0.0};
+  const Eigen::Vector3d e = se2Error(Ti, Tj, Z);
+  CHECK(e.z() == Approx(2 * 3.14159265358979 - 6.0).margin(1e-12));
+}
+
+TEST_CASE("robust kernel weights are the derivative of rho which is quadratic near zero") {
+  for (KernelType type : {KernelType::kNone, KernelType::kHuber, KernelType::kCauchy, KernelType::kDcs}) {
+    const RobustKernel k{type, 1.5};
+    INFO(kernelTypeName(type));
+    CHECK(k.rho(1e-4) == Approx(1e-4).epsilon(1e-3));
+    for (double s : {0.3, 1.0, 2.0, 4.0, 25.0, 400.0}) {
+      const double h = 1e-6 * s;
+      CHECK(k.weight(s) == Approx((k.rho(s + h) - k.rho(s - h)) / (2 * h)).epsilon(1e-5));
+    }
+  }
+  CHECK(RobustKernel{KernelType::kDcs, 1.0}.weight(100.0) < 0.01);
+  CHECK_THROWS_WITH(kernelTypeFromName("tukey"), Catch::Contains("unknown robust kernel 'tukey'"));
+}
