@@ -1,0 +1,86 @@
+// The `registration` section: sampling, normals and the ICP of the scan
+// matching stage (tslam::registration::RegistrationConfig).
+#include "tslam/app/config.hpp"
+
+namespace tslam::app {
+
+namespace r = tslam::registration;
+
+namespace {
+
+std::string kernelName(r::RobustKernel k) {
+  return k == r::RobustKernel::Huber ? "huber" : k == r::RobustKernel::Cauchy ? "cauchy" : "none";
+}
+r::RobustKernel kernelFromName(const std::string& name) {
+  return name == "huber" ? r::RobustKernel::Huber : name == "cauchy" ? r::RobustKernel::Cauchy : r::RobustKernel::None;
+}
+
+void describe(ConfigVisitor& v, r::FloorConfig& c) {
+  v.field("ransac_iterations", c.ransac_iterations, "plane hypotheses drawn", Range::atLeast(1));
+  v.field("distance_m", c.distance_m, "a point this close to the plane is floor", Range::positive());
+  v.field("max_tilt_deg", c.max_tilt_deg, "the floor's normal is at most this far from up", Range::between(0, 90));
+  v.field("min_sensor_height_m", c.min_sensor_height_m, "the sensor is at least this far above the floor",
+          Range::atLeast(0));
+}
+
+void describe(ConfigVisitor& v, r::SamplingConfig& c) {
+  v.field("near_m", c.near_m, "drop returns closer than this to the sensor", Range::atLeast(0));
+  v.field("far_m", c.far_m, "drop returns farther than this from the sensor", Range::positive());
+  v.field("remove_floor", c.remove_floor, "remove the floor plane (RANSAC) before sampling");
+  v.section("floor", "RANSAC floor removal", [&] { describe(v, c.floor); });
+  v.field("voxel_m", c.voxel_m, "uniform sampling: one point per voxel of this edge; 0 disables", Range::atLeast(0));
+  v.field("max_points", c.max_points, "then random sampling down to this many points; 0 disables");
+  v.field("seed", c.seed, "seed of the random sampling and of RANSAC");
+}
+
+void describe(ConfigVisitor& v, r::NormalConfig& c) {
+  v.field("k_neighbours", c.k_neighbours, "PCA over this many nearest neighbours", Range::atLeast(3));
+  v.field("radius_m", c.radius_m, "if > 0, only neighbours within this radius (at most k_neighbours)",
+          Range::atLeast(0));
+  v.field("min_neighbours", c.min_neighbours, "fewer neighbours: no normal, never a point-to-plane target",
+          Range::atLeast(3));
+  std::vector<double> viewpoint{c.viewpoint.x(), c.viewpoint.y(), c.viewpoint.z()};
+  v.field("viewpoint", viewpoint, 3, "normals are flipped to face this point of the cloud's frame (the sensor)");
+  c.viewpoint = Eigen::Vector3d(viewpoint[0], viewpoint[1], viewpoint[2]).cast<float>();
+  v.field("threads", c.threads, "worker threads (the result does not depend on it)", Range::atLeast(1));
+}
+
+void describe(ConfigVisitor& v, r::IcpConfig& c) {
+  std::string metric = c.metric == r::IcpMetric::PointToPoint ? "point_to_point" : "point_to_plane";
+  v.choice("metric", metric, {"point_to_plane", "point_to_point"}, "ICP error metric");
+  c.metric = metric == "point_to_point" ? r::IcpMetric::PointToPoint : r::IcpMetric::PointToPlane;
+  v.field("max_correspondence_distance_m", c.max_correspondence_distance_m,
+          "nearest target point farther than this: no correspondence", Range::positive());
+  v.field("max_normal_angle_deg", c.max_normal_angle_deg,
+          "reject pairs whose normals differ by more than this; 180 disables", Range::between(0, 180));
+  v.field("min_target_planarity", c.min_target_planarity, "reject targets less planar than this (0..1)",
+          Range::between(0, 1));
+  std::string kernel = kernelName(c.kernel);
+  v.choice("kernel", kernel, {"none", "huber", "cauchy"}, "robust kernel on the residuals");
+  c.kernel = kernelFromName(kernel);
+  v.field("kernel_scale_m", c.kernel_scale_m, "residual where the kernel starts down-weighting", Range::positive());
+  v.field("max_iterations", c.max_iterations, "Gauss-Newton iteration cap", Range::atLeast(1));
+  v.field("translation_epsilon_m", c.translation_epsilon_m, "converged when the step is below this...",
+          Range::positive());
+  v.field("rotation_epsilon_rad", c.rotation_epsilon_rad, "...and its rotation below this", Range::positive());
+  v.field("relative_error_epsilon", c.relative_error_epsilon, "or when the error changes relatively less than this",
+          Range::positive());
+  v.field("min_points", c.min_points, "fewer points or correspondences: a failed registration", Range::atLeast(3));
+  v.field("degeneracy_threshold", c.degeneracy_threshold,
+          "conditioning eigenvalue below which a direction is degenerate (then the prior or the guess holds it)",
+          Range::atLeast(0));
+  v.field("residual_sigma_m", c.residual_sigma_m, "residual standard deviation: data weight against the prior",
+          Range::positive());
+  v.field("threads", c.threads, "worker threads (the result does not depend on it)", Range::atLeast(1));
+}
+
+}  // namespace
+
+void describe(ConfigVisitor& v, r::RegistrationConfig& c) {
+  v.choice("method", c.method, {"icp"}, "registration method");
+  v.section("sampling", "range filter, floor removal, uniform then random sampling", [&] { describe(v, c.sampling); });
+  v.section("normals", "normals and planarity by PCA over neighbours", [&] { describe(v, c.normals); });
+  v.section("icp", "point-to-plane ICP", [&] { describe(v, c.icp); });
+}
+
+}  // namespace tslam::app
