@@ -9,9 +9,10 @@ namespace tslam::estimation {
 
 namespace {
 
-using Matrix15d = Eigen::Matrix<double, 15, 15>;
+constexpr int kN = 21;  // error-state dimension
+using MatrixNd = Eigen::Matrix<double, kN, kN>;
 // Offsets of the error-state blocks.
-constexpr int kP = 0, kTheta = 3, kV = 6, kW = 9, kBg = 12;
+constexpr int kP = 0, kTheta = 3, kV = 6, kW = 9, kBg = 12, kBa = 15, kC = 18;
 
 struct State {
   hal::Time t{};
@@ -20,7 +21,9 @@ struct State {
   Eigen::Vector3d v = Eigen::Vector3d::Zero();
   Eigen::Vector3d w = Eigen::Vector3d::Zero();
   Eigen::Vector3d bg = Eigen::Vector3d::Zero();
-  Matrix15d P = Matrix15d::Identity();
+  Eigen::Vector3d ba = Eigen::Vector3d::Zero();
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();  // wheel calibration
+  MatrixNd P = MatrixNd::Identity();
 };
 
 using Measurement = std::variant<WheelVelocity, hal::ImuSample, VoIncrement>;
@@ -51,7 +54,7 @@ UpdateResult rejection(Outcome outcome, std::string reason) { return {outcome, s
 // Squared Mahalanobis gate and Joseph-form update of the error state,
 // then injection of the correction into the nominal state.
 template <int M>
-UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual, const Eigen::Matrix<double, M, 15>& H,
+UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual, const Eigen::Matrix<double, M, kN>& H,
                           const Eigen::Matrix<double, M, M>& noise, double gate_chi2) {
   const Eigen::Matrix<double, M, M> S = H * s.P * H.transpose() + noise;
   const Eigen::LDLT<Eigen::Matrix<double, M, M>> S_ldlt(S);
@@ -62,9 +65,9 @@ UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual,
     why << "squared Mahalanobis distance " << d2 << " above the gate " << gate_chi2;
     return {Outcome::gated, why.str(), d2};
   }
-  const Eigen::Matrix<double, 15, M> K = S_ldlt.solve(H * s.P).transpose();
-  const Eigen::Matrix<double, 15, 1> dx = K * residual;
-  const Matrix15d I_KH = Matrix15d::Identity() - K * H;
+  const Eigen::Matrix<double, kN, M> K = S_ldlt.solve(H * s.P).transpose();
+  const Eigen::Matrix<double, kN, 1> dx = K * residual;
+  const MatrixNd I_KH = MatrixNd::Identity() - K * H;
   s.P = I_KH * s.P * I_KH.transpose() + K * noise * K.transpose();
   s.P = 0.5 * (s.P + s.P.transpose());
   s.p += dx.segment<3>(kP);
@@ -72,6 +75,8 @@ UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual,
   s.v += dx.segment<3>(kV);
   s.w += dx.segment<3>(kW);
   s.bg += dx.segment<3>(kBg);
+  s.ba += dx.segment<3>(kBa);
+  s.c += dx.segment<3>(kC);
   return {Outcome::accepted, {}, d2};
 }
 
@@ -163,13 +168,17 @@ struct Ekf::Impl {
     T_robot_camera = poseFromXyzRpy(config.camera_xyz_rpy_robot);
     start.p = T_odom_robot_start.translation();
     start.R = T_odom_robot_start.linear();
-    start.P = Matrix15d::Zero();
+    start.P = MatrixNd::Zero();
     start.P.diagonal().segment<3>(kP).setConstant(1e-12);
     const double att = config.initial_attitude_sigma_rad * config.initial_attitude_sigma_rad;
     start.P.diagonal().segment<3>(kTheta) << att, att, 1e-12;
     start.P.diagonal().segment<6>(kV).setConstant(config.initial_velocity_sigma_m_s *
                                                   config.initial_velocity_sigma_m_s);
     start.P.diagonal().segment<3>(kBg).setConstant(config.gyro_bias_sigma_rad_s * config.gyro_bias_sigma_rad_s);
+    start.P.diagonal().segment<3>(kBa).setConstant(config.accel_bias_sigma_m_s2 * config.accel_bias_sigma_m_s2);
+    start.P.diagonal().segment<3>(kC) << config.wheel_scale_sigma * config.wheel_scale_sigma,
+        config.wheel_lateral_sigma * config.wheel_lateral_sigma,
+        config.wheel_yaw_sigma_rad_m * config.wheel_yaw_sigma_rad_m;
     for (std::size_t i = 0; i < kSensorCount; ++i) {
       status[i].id = static_cast<SensorId>(i);
       status[i].enabled = use(status[i].id).enabled;
@@ -191,18 +200,19 @@ struct Ekf::Impl {
   // --- motion model ---------------------------------------------------
   void predictStep(State& s, double dt) const {
     const Eigen::Matrix3d dR = expSO3(s.w * dt);
-    Matrix15d F = Matrix15d::Identity();
+    MatrixNd F = MatrixNd::Identity();
     F.block<3, 3>(kP, kTheta) = -s.R * skew(s.v) * dt;
     F.block<3, 3>(kP, kV) = s.R * dt;
     F.block<3, 3>(kTheta, kTheta) = dR.transpose();
     F.block<3, 3>(kTheta, kW) = rightJacobianSO3(s.w * dt) * dt;
     s.p += s.R * s.v * dt;
     s.R = s.R * dR;
-    Matrix15d Q = Matrix15d::Zero();
+    MatrixNd Q = MatrixNd::Zero();
     const auto& c = config;
     Q.diagonal().segment<3>(kV).setConstant(c.linear_accel_noise_m_s2 * c.linear_accel_noise_m_s2 * dt);
     Q.diagonal().segment<3>(kW).setConstant(c.angular_accel_noise_rad_s2 * c.angular_accel_noise_rad_s2 * dt);
     Q.diagonal().segment<3>(kBg).setConstant(c.gyro_bias_walk_rad_s2 * c.gyro_bias_walk_rad_s2 * dt);
+    Q.diagonal().segment<3>(kBa).setConstant(c.accel_bias_walk_m_s3 * c.accel_bias_walk_m_s3 * dt);
     s.P = F * s.P * F.transpose() + Q;
   }
 
@@ -216,17 +226,27 @@ struct Ekf::Impl {
   }
 
   // --- measurement models ----------------------------------------------
+  // Wheels measure (vx (1 + cx), vy + cy vx, vz, wx, wy, wz + cw vx).
   UpdateResult updateWheel(State& s, const WheelVelocity& m) const {
-    Eigen::Matrix<double, 4, 15> H = Eigen::Matrix<double, 4, 15>::Zero();
+    const double vx = s.v.x();
+    Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
     H.block<3, 3>(0, kV).setIdentity();
-    H(3, kW + 2) = 1.0;
-    Eigen::Vector4d residual;
-    residual << m.v_robot - s.v, m.yaw_rate_rad_s - s.w.z();
-    return kalmanUpdate<4>(s, residual, H, m.covariance, config.wheel.gate_chi2);
+    H.block<3, 3>(3, kW).setIdentity();
+    H(0, kV) = 1.0 + s.c.x();
+    H(0, kC) = vx;
+    H(1, kV) = s.c.y();
+    H(1, kC + 1) = vx;
+    H(5, kV) = s.c.z();
+    H(5, kC + 2) = vx;
+    Vector6d predicted;
+    predicted << vx * (1.0 + s.c.x()), s.v.y() + s.c.y() * vx, s.v.z(), s.w.x(), s.w.y(), s.w.z() + s.c.z() * vx;
+    Vector6d measured;
+    measured << m.v_robot, 0.0, 0.0, m.yaw_rate_rad_s;
+    return kalmanUpdate<6>(s, Vector6d(measured - predicted), H, m.covariance, config.wheel.gate_chi2);
   }
 
   UpdateResult updateGyro(State& s, const hal::ImuSample& m) const {
-    Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+    Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
     H.block<3, 3>(0, kW).setIdentity();
     H.block<3, 3>(0, kBg).setIdentity();
     const Eigen::Vector3d residual = R_robot_imu * m.angular_velocity_rad_s - (s.w + s.bg);
@@ -242,11 +262,12 @@ struct Ekf::Impl {
     if (excess > config.gravity_accel_tolerance_m_s2)
       return rejection(Outcome::skipped, "accelerating: |f| differs from g by " + std::to_string(excess) + " m/s^2");
     const Eigen::Vector3d g_robot = s.R.transpose() * Eigen::Vector3d(0, 0, config.gravity_m_s2);
-    Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+    Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
     H.block<3, 3>(0, kTheta) = skew(g_robot);
     H.block<3, 3>(0, kV) = skew(s.w);
     H.block<3, 3>(0, kW) = -skew(s.v);
-    const Eigen::Vector3d residual = f_robot - (g_robot + s.w.cross(s.v));
+    H.block<3, 3>(0, kBa).setIdentity();
+    const Eigen::Vector3d residual = f_robot - (g_robot + s.w.cross(s.v) + s.ba);
     const double sigma2 = config.accel_noise_m_s2 * config.accel_noise_m_s2 +
                           config.gravity_unmodelled_accel_m_s2 * config.gravity_unmodelled_accel_m_s2;
     return kalmanUpdate<3>(s, residual, H, Eigen::Matrix3d::Identity() * sigma2, config.gravity.gate_chi2);
@@ -259,7 +280,7 @@ struct Ekf::Impl {
     const Matrix6d Ad = adjointSE3(T_robot_camera);
     const Vector6d twist = logSE3(T_r1_r2) / dt;
     const Matrix6d noise = Ad * m.covariance * Ad.transpose() * (config.vo_covariance_scale / (dt * dt));
-    Eigen::Matrix<double, 6, 15> H = Eigen::Matrix<double, 6, 15>::Zero();
+    Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
     H.block<3, 3>(0, kV).setIdentity();
     H.block<3, 3>(3, kW).setIdentity();
     Vector6d residual;
@@ -450,9 +471,11 @@ std::array<SensorStatus, kSensorCount> Ekf::status() const {
 
 std::uint64_t Ekf::refilteredMeasurements() const noexcept { return impl_->refiltered; }
 
-Eigen::Matrix<double, 15, 15> Ekf::stateCovariance() const { return impl_->base ? impl_->newest().P : impl_->start.P; }
+Eigen::MatrixXd Ekf::stateCovariance() const { return impl_->base ? impl_->newest().P : impl_->start.P; }
 
 Eigen::Vector3d Ekf::gyroBias() const { return impl_->base ? impl_->newest().bg : Eigen::Vector3d::Zero(); }
+Eigen::Vector3d Ekf::accelBias() const { return impl_->base ? impl_->newest().ba : Eigen::Vector3d::Zero(); }
+Eigen::Vector3d Ekf::wheelCalibration() const { return impl_->base ? impl_->newest().c : Eigen::Vector3d::Zero(); }
 
 const EkfConfig& Ekf::config() const noexcept { return impl_->config; }
 

@@ -59,7 +59,7 @@ std::size_t WheelOdometry::expectedWheelCount() const noexcept {
 
 namespace {
 
-Eigen::Matrix4d velocityCovariance(const KinematicsConfig& c, const PlanarTwist& t, bool slipping) {
+Eigen::Matrix<double, 6, 6> velocityCovariance(const KinematicsConfig& c, const PlanarTwist& t, bool slipping) {
   const double speed = std::hypot(t.vx, t.vy);
   double sigma_v = c.velocity_sigma_m_s + c.velocity_sigma_per_m_s * speed;
   double sigma_w = c.yaw_rate_sigma_rad_s + c.yaw_rate_sigma_per_rad_s * std::abs(t.wz);
@@ -68,8 +68,9 @@ Eigen::Matrix4d velocityCovariance(const KinematicsConfig& c, const PlanarTwist&
     sigma_w += c.slip_sigma_gain * t.slip_residual_m_s / (0.5 * c.track_width_m);
   }
   const double sigma_vy = c.platform == Platform::mecanum ? sigma_v : c.constraint_sigma_m_s;
-  Eigen::Matrix4d cov = Eigen::Matrix4d::Zero();
-  cov.diagonal() << square(sigma_v), square(sigma_vy), square(c.constraint_sigma_m_s), square(sigma_w);
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+  cov.diagonal() << square(sigma_v), square(sigma_vy), square(c.constraint_sigma_m_s), square(c.tilt_rate_sigma_rad_s),
+      square(c.tilt_rate_sigma_rad_s), square(sigma_w);
   return cov;
 }
 

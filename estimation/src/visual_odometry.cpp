@@ -1,5 +1,6 @@
 #include "tslam/estimation/visual_odometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -19,15 +20,28 @@ struct FrameFeatures {
   std::vector<std::optional<Eigen::Vector3d>> points_camera;
 };
 
+// Depth at a sub-pixel position, bilinear between the four neighbours; none
+// where one is missing or they straddle a depth edge (more than 5 % apart).
+std::optional<double> depthAt(const hal::RgbdFrame& f, const cv::Point2f& px) {
+  const auto& K = f.intrinsics;
+  const int u0 = static_cast<int>(std::floor(px.x)), v0 = static_cast<int>(std::floor(px.y));
+  if (u0 < 0 || v0 < 0 || u0 + 1 >= K.width || v0 + 1 >= K.height) return std::nullopt;
+  const double a = px.x - u0, b = px.y - v0;
+  auto at = [&](int u, int v) {
+    return f.depth[static_cast<std::size_t>(v) * static_cast<std::size_t>(K.width) + static_cast<std::size_t>(u)] *
+           K.depth_scale_m;
+  };
+  const double d00 = at(u0, v0), d10 = at(u0 + 1, v0), d01 = at(u0, v0 + 1), d11 = at(u0 + 1, v0 + 1);
+  const double lo = std::min({d00, d10, d01, d11}), hi = std::max({d00, d10, d01, d11});
+  if (lo <= 0 || hi > 1.05 * lo) return std::nullopt;
+  return (1 - a) * (1 - b) * d00 + a * (1 - b) * d10 + (1 - a) * b * d01 + a * b * d11;
+}
+
 std::optional<Eigen::Vector3d> backProject(const hal::RgbdFrame& f, const cv::Point2f& px, const VoConfig& c) {
   const auto& K = f.intrinsics;
-  const int u = static_cast<int>(std::lround(px.x)), v = static_cast<int>(std::lround(px.y));
-  if (u < 0 || v < 0 || u >= K.width || v >= K.height) return std::nullopt;
-  const double z =
-      f.depth[static_cast<std::size_t>(v) * static_cast<std::size_t>(K.width) + static_cast<std::size_t>(u)] *
-      K.depth_scale_m;
-  if (z < c.min_depth_m || z > c.max_depth_m) return std::nullopt;
-  return Eigen::Vector3d((px.x - K.cx) * z / K.fx, (px.y - K.cy) * z / K.fy, z);
+  const auto z = depthAt(f, px);
+  if (!z || *z < c.min_depth_m || *z > c.max_depth_m) return std::nullopt;
+  return Eigen::Vector3d((px.x - K.cx) * *z / K.fx, (px.y - K.cy) * *z / K.fy, *z);
 }
 
 cv::Matx33d cameraMatrix(const hal::CameraIntrinsics& K) { return {K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1}; }
@@ -50,6 +64,20 @@ Eigen::Vector2d reprojectionError(const Eigen::Isometry3d& T_cur_prev, const Eig
   return {K.fx * p.x() / p.z() + K.cx - px.x, K.fy * p.y() / p.z() + K.cy - px.y};
 }
 
+// FAST corners sit on the pixel grid of their pyramid level; the corner's
+// sub-pixel position is what makes millimetre motions measurable.
+void refineSubPixel(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints) {
+  if (keypoints.empty()) return;
+  std::vector<cv::Point2f> points;
+  cv::KeyPoint::convert(keypoints, points);
+  cv::cornerSubPix(gray, points, cv::Size(3, 3), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 10, 0.01));
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    // A refinement that wanders off the key point is not a corner: keep the original.
+    if (cv::norm(points[i] - keypoints[i].pt) < 1.5) keypoints[i].pt = points[i];
+  }
+}
+
 }  // namespace
 
 struct VisualOdometry::Impl {
@@ -59,7 +87,8 @@ struct VisualOdometry::Impl {
   std::optional<FrameFeatures> previous;
 
   explicit Impl(VoConfig c) : config(c) {
-    orb = cv::ORB::create(config.max_features, 1.2f, 8, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31, config.fast_threshold);
+    orb = cv::ORB::create(config.max_features, 1.2f, config.pyramid_levels, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31,
+                          config.fast_threshold);
   }
 
   FrameFeatures extract(const hal::RgbdFrame& frame) const {
@@ -70,6 +99,7 @@ struct VisualOdometry::Impl {
     FrameFeatures f;
     f.stamp = frame.stamp;
     orb->detectAndCompute(gray, cv::noArray(), f.keypoints, f.descriptors);
+    refineSubPixel(gray, f.keypoints);
     f.points_camera.reserve(f.keypoints.size());
     for (const auto& kp : f.keypoints) f.points_camera.push_back(backProject(frame, kp.pt, config));
     return f;
@@ -116,9 +146,9 @@ VoResult VisualOdometry::Impl::estimate(const FrameFeatures& prev, const FrameFe
   }
   cv::Mat rvec, tvec;
   std::vector<int> ransac_inliers;
-  const bool found =
-      cv::solvePnPRansac(object, image, cameraMatrix(K), cv::noArray(), rvec, tvec, false, config.ransac_iterations,
-                         static_cast<float>(config.ransac_reprojection_px), config.ransac_confidence, ransac_inliers);
+  const bool found = cv::solvePnPRansac(object, image, cameraMatrix(K), cv::noArray(), rvec, tvec, false,
+                                        config.ransac_iterations, static_cast<float>(config.ransac_reprojection_px),
+                                        config.ransac_confidence, ransac_inliers, cv::SOLVEPNP_EPNP);
   if (!found || static_cast<int>(ransac_inliers.size()) < config.min_inliers) {
     r.reason = "RANSAC found " + std::to_string(ransac_inliers.size()) + " inliers, fewer than min_inliers " +
                std::to_string(config.min_inliers);

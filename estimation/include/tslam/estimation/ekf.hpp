@@ -3,20 +3,26 @@
 // odometry, the IMU (angular rate, gravity direction) and visual odometry
 // into the pose of the robot in the open-chain `odom` frame.
 //
-// State (nominal / 15-dim error):
+// State (nominal / 21-dim error):
 //   p_odom_robot (3)   position, odom frame          error: additive
 //   R_odom_robot (3)   orientation                   error: right, R Exp(dtheta)
 //   v_robot      (3)   linear velocity, robot frame  error: additive
 //   w_robot      (3)   angular velocity, robot frame error: additive
 //   b_gyro       (3)   gyro bias, robot frame        error: additive
+//   b_accel      (3)   accelerometer bias, robot frame
+//   wheel_calib  (3)   wheel calibration errors proportional to forward
+//                      speed: (vx scale, vy per vx, wz per vx). Per-wheel
+//                      radius errors are systematic; as states they make the
+//                      wheel-only covariance grow with distance as the error
+//                      does, instead of an overconfident square root.
 // Motion model: constant body twist driven by white acceleration noise,
-// random-walk gyro bias. The odom frame is gravity-aligned (z up) with its
+// random-walk biases, constant wheel calibration. The odom frame is gravity-aligned (z up) with its
 // origin at the start pose.
 //
 // Measurements (each counted, gated and timed out per sensor):
-//   wheel   -> v_robot, w_robot.z                 (kinematics.hpp)
+//   wheel   -> v_robot, w_robot, wheel_calib      (kinematics.hpp)
 //   gyro    -> w_robot + b_gyro                   (IMU angular rate)
-//   gravity -> R_odom_robot roll/pitch            (IMU specific force at rest)
+//   gravity -> R_odom_robot roll/pitch, b_accel   (IMU specific force, |f| near g)
 //   vo      -> v_robot, w_robot                   (differential: the relative
 //              pose between two frames, divided by their interval, is the
 //              mean body twist over it — robot_localization's "differential")
@@ -55,7 +61,7 @@ struct SensorUse {
 };
 
 struct EkfConfig {
-  SensorUse wheel{true, 18.47, 0.5};    // dim 4
+  SensorUse wheel{true, 22.46, 0.5};    // dim 6
   SensorUse gyro{true, 16.27, 0.1};     // dim 3
   SensorUse gravity{true, 16.27, 0.5};  // dim 3
   SensorUse vo{true, 22.46, 2.0};       // dim 6
@@ -67,7 +73,9 @@ struct EkfConfig {
   // Gravity direction from the accelerometer: the sample is used only when
   // | |f| - g | is below this (the robot is not accelerating hard).
   double gravity_m_s2 = 9.80665;
-  double accel_noise_m_s2 = 0.05;  // per sample, each axis
+  double accel_noise_m_s2 = 0.05;       // per sample, each axis
+  double accel_bias_sigma_m_s2 = 0.03;  // initial bias uncertainty (sets the roll/pitch floor: sigma / g)
+  double accel_bias_walk_m_s3 = 3e-4;   // bias random walk, m/s^2 per sqrt(s)
   double gravity_accel_tolerance_m_s2 = 0.5;
   // Extra specific-force doubt for unmodelled accelerations (m/s^2).
   double gravity_unmodelled_accel_m_s2 = 0.3;
@@ -75,20 +83,27 @@ struct EkfConfig {
   // as R = Rz(yaw) Ry(pitch) Rx(roll)): R_robot_imu.
   std::vector<double> imu_rpy_robot_rad{0.0, 0.0, 0.0};
 
+  // Initial uncertainty of the wheel calibration states. For a mecanum
+  // platform with independent per-wheel radius errors of sigma e: vx scale
+  // and vy-per-vx e/2, wz-per-vx e/(wheelbase + track). Default: e = 0.5 %.
+  double wheel_scale_sigma = 0.0025;
+  double wheel_lateral_sigma = 0.0025;
+  double wheel_yaw_sigma_rad_m = 0.005;
+
   // Motion model: white-noise accelerations driving the body twist.
   double linear_accel_noise_m_s2 = 1.0;     // per sqrt(s), each axis
   double angular_accel_noise_rad_s2 = 1.0;  // per sqrt(s), each axis
 
   // Visual odometry: camera pose on the robot, T_robot_camera as x, y, z
-  // (m), roll, pitch, yaw (rad). Default: 0.3 m ahead, 0.4 m up, looking
+  // (m), roll, pitch, yaw (rad). Default: 0.35 m ahead, 0.55 m up, looking
   // forward (camera z = robot x, camera x = -robot y, camera y = -robot z).
-  std::vector<double> camera_xyz_rpy_robot{0.3, 0.0, 0.4, -1.5707963267948966, 0.0, -1.5707963267948966};
+  std::vector<double> camera_xyz_rpy_robot{0.35, 0.0, 0.55, -1.5707963267948966, 0.0, -1.5707963267948966};
   double vo_covariance_scale = 1.0;  // multiplies the VO covariance (trust knob)
 
   // Initial uncertainty at the start pose (odom origin): roll/pitch are
   // learned from gravity, position and yaw are defined as zero.
   double initial_attitude_sigma_rad = 0.05;
-  double initial_velocity_sigma_m_s = 0.1;
+  double initial_velocity_sigma_m_s = 1.0;  // the robot may already be moving
 
   double reorder_window_s = 0.3;     // how late a measurement may arrive
   double pose_window_s = 5.0;        // how far back poseAt() answers
@@ -172,9 +187,12 @@ class Ekf {
   // Per sensor; stale judged at the filter's newest time.
   std::array<SensorStatus, kSensorCount> status() const;
   std::uint64_t refilteredMeasurements() const noexcept;
-  // Full 15x15 error-state covariance and the gyro bias (for diagnostics).
-  Eigen::Matrix<double, 15, 15> stateCovariance() const;
+  // Full error-state covariance (21x21, order as above) and the biases and
+  // wheel calibration (for diagnostics).
+  Eigen::MatrixXd stateCovariance() const;
   Eigen::Vector3d gyroBias() const;
+  Eigen::Vector3d accelBias() const;
+  Eigen::Vector3d wheelCalibration() const;
   const EkfConfig& config() const noexcept;
 
  private:

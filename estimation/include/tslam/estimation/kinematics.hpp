@@ -30,12 +30,14 @@ struct KinematicsConfig {
   double ticks_per_revolution = 4096.;  // encoder counts per wheel revolution (after gearing)
   // Measurement noise of the body velocity, per unit of speed plus a floor.
   double velocity_sigma_m_s = 0.01;        // floor, each of vx, vy
-  double velocity_sigma_per_m_s = 0.02;    // grows with |v| (tick quantisation, radius error)
+  double velocity_sigma_per_m_s = 0.005;   // grows with |v| (vibration, wheel contact; radius errors are EKF states)
   double yaw_rate_sigma_rad_s = 0.01;      // floor of wz
   double yaw_rate_sigma_per_rad_s = 0.03;  // grows with |wz|
   // Differential platforms cannot move sideways or vertically: this sigma is
   // the (small) doubt on vy = 0; every platform uses it for vz = 0.
   double constraint_sigma_m_s = 0.02;
+  // Doubt on roll and pitch rates being zero (floor slope changes are slow).
+  double tilt_rate_sigma_rad_s = 0.05;
   // Slip residual (m/s) up to which wheels count as consistent; above it the
   // velocity sigmas grow by slip_sigma_gain * residual.
   double slip_threshold_m_s = 0.02;
@@ -51,8 +53,9 @@ struct WheelVelocity {
   hal::Duration interval{};                           // length of the interval the velocity is averaged over
   Eigen::Vector3d v_robot = Eigen::Vector3d::Zero();  // m/s, x forward, y left, z up
   double yaw_rate_rad_s = 0.0;                        // about the robot's z axis
-  // Covariance of (vx, vy, vz, wz).
-  Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
+  // Covariance of (vx, vy, vz, wx, wy, wz): the wheels also say the robot
+  // neither lifts off (vz = 0) nor rolls or pitches fast (wx = wy = 0).
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
   double slip_residual_m_s = 0.0;  // 0 when the wheels agree (or cannot disagree)
   bool slipping = false;           // residual above the configured threshold
 };

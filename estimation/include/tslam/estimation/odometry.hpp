@@ -34,6 +34,7 @@ class Odometry {
   const Ekf& ekf() const noexcept { return ekf_; }
   Ekf& ekf() noexcept { return ekf_; }
   const VoResult& lastVo() const noexcept { return last_vo_; }
+  const EstimationConfig& config() const noexcept { return config_; }
 
  private:
   EstimationConfig config_;

@@ -20,6 +20,7 @@ namespace tslam::estimation {
 
 struct VoConfig {
   int max_features = 1000;   // ORB key points per frame
+  int pyramid_levels = 4;    // few: frame-to-frame scale change is small, and fine levels locate points better
   int fast_threshold = 20;   // ORB FAST threshold (lower: more points on weak texture)
   double ratio_test = 0.8;   // best / second-best Hamming distance
   double min_depth_m = 0.2;  // depth returns used for 3D points

@@ -1,0 +1,117 @@
+#include <catch2/catch.hpp>
+#include <numbers>
+
+#include "tslam/estimation/kinematics.hpp"
+
+using namespace tslam;
+using namespace tslam::estimation;
+using Catch::Contains;
+
+namespace {
+
+KinematicsConfig geometry(Platform platform) {
+  KinematicsConfig c;
+  c.platform = platform;
+  c.wheel_radius_m = 0.1;
+  c.track_width_m = 0.4;
+  c.wheelbase_m = 0.5;
+  c.ticks_per_revolution = 1000;
+  return c;
+}
+
+hal::EncoderTicks ticks(double t_s, std::initializer_list<std::int64_t> counts) {
+  hal::EncoderTicks m;
+  m.stamp = hal::timeFromSeconds(t_s);
+  m.wheel_count = static_cast<std::uint8_t>(counts.size());
+  std::size_t i = 0;
+  for (auto c : counts) m.position_ticks[i++] = c;
+  return m;
+}
+
+// 2 pi 0.1 m / 1000 ticks, over a 0.1 s interval: m/s per tick.
+const double kSpeedPerTick = 2.0 * std::numbers::pi * 0.1 / 1000.0 / 0.1;
+
+}  // namespace
+
+TEST_CASE("mecanum: ticks of a combined forward, sideways and turning motion") {
+  WheelOdometry odo(geometry(Platform::mecanum));
+  REQUIRE_FALSE(odo.update(ticks(1.0, {0, 0, 0, 0})).velocity);  // first: reference only
+  // fl, fr, rl, rr = 100, 300, 200, 200 ticks in 0.1 s:
+  // vx = 800/4, vy = (-100+300+200-200)/4 = 50, wz = (-100+300-200+200)/(4 * 0.45)
+  const auto r = odo.update(ticks(1.1, {100, 300, 200, 200}));
+  REQUIRE(r.velocity);
+  CHECK(r.velocity->v_robot.x() == Approx(200 * kSpeedPerTick));
+  CHECK(r.velocity->v_robot.y() == Approx(50 * kSpeedPerTick));
+  CHECK(r.velocity->v_robot.z() == 0.0);
+  CHECK(r.velocity->yaw_rate_rad_s == Approx(200 / (4 * 0.45) * kSpeedPerTick));
+  CHECK(r.velocity->slip_residual_m_s == Approx(0.0).margin(1e-12));
+  CHECK_FALSE(r.velocity->slipping);
+  CHECK(r.velocity->interval == hal::fromSeconds(0.1));
+}
+
+TEST_CASE("mecanum: inverse and forward kinematics are each other's inverse") {
+  const auto c = geometry(Platform::mecanum);
+  const Eigen::Vector4d u = mecanumInverse(c, 0.7, -0.3, 0.25);
+  const PlanarTwist t = mecanumForward(c, u);
+  CHECK(t.vx == Approx(0.7));
+  CHECK(t.vy == Approx(-0.3));
+  CHECK(t.wz == Approx(0.25));
+  CHECK(t.slip_residual_m_s == Approx(0.0).margin(1e-12));
+}
+
+TEST_CASE("mecanum: one wheel spinning faster is slip, and raises the covariance") {
+  WheelOdometry consistent(geometry(Platform::mecanum)), slipping(geometry(Platform::mecanum));
+  consistent.update(ticks(0.0, {0, 0, 0, 0}));
+  slipping.update(ticks(0.0, {0, 0, 0, 0}));
+  const auto ok = consistent.update(ticks(0.1, {200, 200, 200, 200}));
+  const auto slip = slipping.update(ticks(0.1, {240, 200, 200, 200}));  // front-left +20 %
+  REQUIRE(ok.velocity);
+  REQUIRE(slip.velocity);
+  CHECK_FALSE(ok.velocity->slipping);
+  CHECK(slip.velocity->slipping);
+  CHECK(slip.velocity->slip_residual_m_s == Approx(10 * kSpeedPerTick));  // 40 / 4 ticks
+  CHECK(slip.velocity->covariance(0, 0) > 4 * ok.velocity->covariance(0, 0));
+  CHECK(slip.velocity->covariance(5, 5) > 4 * ok.velocity->covariance(5, 5));
+}
+
+TEST_CASE("differential: two wheels give forward speed and yaw rate, no sideways motion") {
+  WheelOdometry odo(geometry(Platform::differential));
+  odo.update(ticks(0.0, {0, 0}));
+  const auto r = odo.update(ticks(0.1, {100, 300}));
+  REQUIRE(r.velocity);
+  CHECK(r.velocity->v_robot.x() == Approx(200 * kSpeedPerTick));
+  CHECK(r.velocity->v_robot.y() == 0.0);
+  CHECK(r.velocity->yaw_rate_rad_s == Approx(200 * kSpeedPerTick / 0.4));
+  // vy = 0 is a constraint with its own small sigma.
+  CHECK(r.velocity->covariance(1, 1) == Approx(0.02 * 0.02));
+}
+
+TEST_CASE("differential skid steer: front and rear wheels disagreeing on one side is slip") {
+  WheelOdometry odo(geometry(Platform::differential));
+  odo.update(ticks(0.0, {0, 0, 0, 0}));
+  const auto same = odo.update(ticks(0.1, {100, 300, 100, 300}));
+  REQUIRE(same.velocity);
+  CHECK(same.velocity->v_robot.x() == Approx(200 * kSpeedPerTick));
+  CHECK_FALSE(same.velocity->slipping);
+  const auto slip = odo.update(ticks(0.2, {200, 600, 160, 600}));
+  REQUIRE(slip.velocity);
+  CHECK(slip.velocity->slip_residual_m_s == Approx(20 * kSpeedPerTick));  // front-left 100, rear-left 60 ticks
+  CHECK(slip.velocity->slipping);
+}
+
+TEST_CASE("encoders: bad messages are rejected with the reason") {
+  WheelOdometry odo(geometry(Platform::mecanum));
+  CHECK_THAT(odo.update(ticks(0.0, {0, 0})).rejection, Contains("2 wheels") && Contains("needs 4"));
+  odo.update(ticks(1.0, {0, 0, 0, 0}));
+  const auto zero = odo.update(ticks(1.0, {5, 5, 5, 5}));
+  CHECK_FALSE(zero.velocity);
+  CHECK_THAT(zero.rejection, Contains("zero-length interval"));
+  const auto back = odo.update(ticks(0.5, {5, 5, 5, 5}));
+  CHECK_FALSE(back.velocity);
+  CHECK_THAT(back.rejection, Contains("backwards"));
+  const auto gap = odo.update(ticks(3.0, {5, 5, 5, 5}));
+  CHECK_FALSE(gap.velocity);
+  CHECK_THAT(gap.rejection, Contains("max_interval_s"));
+  // The gap restarted the differencing: the next interval is valid again.
+  CHECK(odo.update(ticks(3.1, {105, 105, 105, 105})).velocity->v_robot.x() == Approx(100 * kSpeedPerTick));
+}
