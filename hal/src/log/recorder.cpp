@@ -25,9 +25,9 @@ std::size_t approximateBytes(const SensorMessage& message) {
 
 std::filesystem::path rotatedPath(const std::filesystem::path& base, std::size_t index) {
   if (index == 0) return base;
-  char suffix[32];
-  std::snprintf(suffix, sizeof suffix, "_%03zu", index);
-  return base.parent_path() / (base.stem().string() + suffix + base.extension().string());
+  std::string digits = std::to_string(index);
+  if (digits.size() < 3) digits.insert(0, 3 - digits.size(), '0');
+  return base.parent_path() / (base.stem().string() + "_" + digits + base.extension().string());
 }
 
 double freeSpaceMb(const std::filesystem::path& file) {
