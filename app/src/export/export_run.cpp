@@ -110,7 +110,7 @@ std::string fixed(double v, int digits) {
 }
 
 std::string fileDate(const fs::path& path) {
-  const auto when = std::chrono::clock_cast<std::chrono::system_clock>(fs::last_write_time(path));
+  const auto when = std::chrono::file_clock::to_sys(fs::last_write_time(path));
   const std::time_t t = std::chrono::system_clock::to_time_t(when);
   std::tm local{};
   localtime_r(&t, &local);

@@ -42,7 +42,7 @@ Eigen::Vector3d positionAt(const eval::Trajectory& trajectory, double t_s, doubl
   const eval::LookupOptions lookup{1e-6, true, max_gap_s};
   const auto T = eval::poseAt(trajectory, stampOf(t_s), lookup);
   in_gap = !T;
-  return T ? T->translation() : Eigen::Vector3d::Zero();
+  return T ? Eigen::Vector3d(T->translation()) : Eigen::Vector3d::Zero();
 }
 
 double alongDirectionSigma(const Eigen::Matrix3d& C, const Eigen::Vector3d& direction) {

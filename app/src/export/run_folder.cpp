@@ -1,6 +1,8 @@
 #include "tslam/app/export/run_folder.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <fstream>
+#include <limits>
 
 #include "csv_table.hpp"
 
@@ -114,7 +116,7 @@ std::vector<MonitorTruth> readMonitorTruth(const std::filesystem::path& path) {
     const std::int64_t faulty = table.integer(row, "faulty");
     if (faulty != 0 && faulty != 1) table.fail(row, "faulty", "must be 0 or 1");
     t.faulty = faulty == 1;
-    t.fault = table.has("fault") ? table.text(row, "fault") : (t.faulty ? "faulty" : "none");
+    t.fault = table.has("fault_kind") ? table.text(row, "fault_kind") : (t.faulty ? "faulty" : "none");
     rows.push_back(std::move(t));
   }
   return rows;
@@ -157,7 +159,7 @@ void writeMonitors(const std::filesystem::path& path, const std::vector<MonitorR
 
 void writeMonitorTruth(const std::filesystem::path& path, const std::vector<MonitorTruth>& rows) {
   auto out = openForWriting(path);
-  out << "id,faulty,fault\n";
+  out << "id,faulty,fault_kind\n";
   for (const auto& t : rows) out << t.id << "," << (t.faulty ? 1 : 0) << "," << t.fault << "\n";
   finish(out, path);
 }

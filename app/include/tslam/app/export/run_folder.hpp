@@ -63,7 +63,7 @@ std::vector<ReadingRow> readReadings(const std::filesystem::path& path);
 // Monitor table: columns id and reading_uSv_h, and x,y,z or chainage_m (or
 // both); other columns are ignored.
 std::vector<MonitorRow> readMonitors(const std::filesystem::path& path);
-// sim/monitors_truth.csv: id,faulty,fault.
+// sim/monitors_truth.csv: id, faulty (0/1), optionally fault_kind (as `tunnelslam sim` writes it).
 std::vector<MonitorTruth> readMonitorTruth(const std::filesystem::path& path);
 
 void writeKeyframes(const std::filesystem::path& path, const std::vector<KeyframeRow>& rows);
