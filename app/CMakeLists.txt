@@ -20,6 +20,7 @@ add_executable(tunnelslam
   src/main.cpp
   src/cmd_bench.cpp
   src/cmd_config.cpp
+  src/cmd_sim.cpp
   src/cmd_version.cpp)
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated src)
 target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)
