@@ -26,6 +26,7 @@ void describe(ConfigVisitor& v, BackendsConfig& c) {
 void describe(ConfigVisitor& v, Config& c) {
   v.section("run", "what to run and where the outputs go", [&] { describe(v, c.run); });
   v.section("backends", "which backend serves each device", [&] { describe(v, c.backends); });
+  v.section("registration", "scan matching: sampling, normals, ICP", [&] { describe(v, c.registration); });
   v.section("sim", "the simulated world, robot and sensors (backend 'sim')", [&] { describe(v, c.sim); });
 }
 

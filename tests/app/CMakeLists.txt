@@ -2,5 +2,6 @@ tslam_add_test_suite(tslam_app_tests
   SOURCES
     test_config.cpp
     test_cli.cpp
+    test_cli_register.cpp
   DEPENDS tslam::app)
 add_dependencies(tslam_app_tests tunnelslam)

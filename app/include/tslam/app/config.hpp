@@ -6,6 +6,7 @@
 #include <string>
 
 #include "tslam/app/config_schema.hpp"
+#include "tslam/registration/registration_config.hpp"
 #include "tslam/hal/sim/sim_config.hpp"
 
 namespace tslam::app {
@@ -26,12 +27,14 @@ struct RunConfig {
 };
 
 struct Config {
+  registration::RegistrationConfig registration;  // section added by config_registration.cpp
   RunConfig run;
   BackendsConfig backends;
   hal::sim::SimConfig sim;
 };
 
 void describe(ConfigVisitor& v, hal::sim::SimConfig& config);  // app/src/config_sim.cpp
+void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/src/config_registration.cpp
 void describe(ConfigVisitor& v, Config& config);
 
 // Parses YAML text; `source` names it in error messages (usually the path).
