@@ -12,6 +12,7 @@ tslam_add_module(app
   SOURCES
     src/config.cpp
     src/config_yaml.cpp
+    src/config_registration.cpp
     src/config_sim.cpp
   DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph
   PRIVATE_DEPENDS yaml-cpp nlohmann_json::nlohmann_json)
@@ -20,6 +21,7 @@ add_executable(tunnelslam
   src/main.cpp
   src/cmd_bench.cpp
   src/cmd_config.cpp
+  src/cmd_register.cpp
   src/cmd_sim.cpp
   src/cmd_version.cpp)
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated src)
