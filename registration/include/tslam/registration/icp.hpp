@@ -47,7 +47,7 @@ struct IcpConfig {
   // Eigenvalues of the conditioning matrix (see RegistrationResult) below
   // this flag a degenerate direction: 0.01 means fewer than ~1% of the
   // inliers constrain it (a featureless tunnel's axis measures ~0.002, the
-  // KITTI pair's weakest direction ~0.03).
+  // KITTI pair's weakest ~0.24).
   double degeneracy_threshold = 0.01;
   // Standard deviation of a residual, metres: weights the data against the
   // prior, and floors the RMSE when computing the result's information.
