@@ -14,7 +14,9 @@ tslam_add_module(app
     src/config_yaml.cpp
     src/config_registration.cpp
     src/config_sim.cpp
-  DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph
+    src/evaluation.cpp
+    src/map_image.cpp
+  DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph tslam::opencv
   PRIVATE_DEPENDS yaml-cpp nlohmann_json::nlohmann_json)
 
 add_executable(tunnelslam
