@@ -1,7 +1,9 @@
 // The filter on synthetic data with known truth: a robot driving a constant
 // body twist (a circle) on a flat floor, started tilted, with a biased gyro.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <random>
+#include <vector>
 
 #include "tslam/estimation/ekf.hpp"
 #include "tslam/estimation/odometry.hpp"
@@ -35,7 +37,9 @@ struct Stream {
 Stream synthesize(const Truth& truth, double t_end, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
-  auto noise3 = [&](double sigma) { return Eigen::Vector3d(n(rng), n(rng), n(rng)) * sigma; };
+  // Returns a Vector3d, not the Eigen product expression: that would refer
+  // to the temporary vector after it is destroyed.
+  auto noise3 = [&](double sigma) -> Eigen::Vector3d { return Eigen::Vector3d(n(rng), n(rng), n(rng)) * sigma; };
   Stream s;
   const Eigen::Vector3d v = truth.twist.head<3>(), w = truth.twist.tail<3>();
   for (int i = 1; i * 0.005 <= t_end + 1e-9; ++i) {
@@ -109,8 +113,22 @@ TEST_CASE("EKF converges on synthetic data: tilt, gyro bias and a consistent pos
   const Eigen::Vector3d up_true = T_true.linear().transpose() * Eigen::Vector3d::UnitZ();
   CHECK(std::acos(std::min(1.0, up_est.dot(up_true))) < 0.003);
   CHECK((ekf.gyroBias() - truth.gyro_bias).norm() < 1.5e-3);
-  CHECK(pose->v_robot.x() == Approx(1.0).margin(0.01));
-  CHECK(pose->w_robot.z() == Approx(0.1).margin(0.003));
+  // The twist has converged without bias: its mean over the last 5 s. One
+  // posterior alone carries the gyro's white noise (sigma ~0.002 rad/s here);
+  // it must lie within 3 sigma of the filter's own covariance.
+  const std::vector<PoseEstimate> poses = ekf.takeNewPoses();
+  REQUIRE(poses.size() == s.imu.size());
+  Eigen::Vector3d v_mean = Eigen::Vector3d::Zero(), w_mean = Eigen::Vector3d::Zero();
+  const std::size_t last_5s = 1000;
+  for (std::size_t i = poses.size() - last_5s; i < poses.size(); ++i) {
+    v_mean += poses[i].v_robot / static_cast<double>(last_5s);
+    w_mean += poses[i].w_robot / static_cast<double>(last_5s);
+  }
+  CHECK(v_mean.x() == Approx(1.0).margin(0.01));
+  CHECK(w_mean.z() == Approx(0.1).margin(0.003));
+  const Eigen::MatrixXd P = ekf.stateCovariance();
+  CHECK(std::abs(pose->v_robot.x() - 1.0) < 3.0 * std::sqrt(P(6, 6)));
+  CHECK(std::abs(pose->w_robot.z() - 0.1) < 3.0 * std::sqrt(P(11, 11)));
   // 30 m driven: the position error is small and the covariance honest.
   CHECK(poseError(*pose, T_true).head<3>().norm() < 0.5);
   CHECK(nees(*pose, T_true) < 22.46);  // chi-square(6) 0.999
