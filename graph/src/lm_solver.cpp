@@ -1,5 +1,5 @@
 // Sparse Levenberg-Marquardt on the pose-graph manifold: block-sparse
-// normal equations, simplicial LDL^T (Eigen) on a block AMD ordering,
+// normal equations, sparse Cholesky (sparse_cholesky.hpp) on a block AMD ordering,
 // Nielsen's damping update (Madsen, Nielsen & Tingleff, "Methods for
 // non-linear least squares problems", 2004, eq. 2.21).
 #include <Eigen/OrderingMethods>
@@ -145,7 +145,7 @@ bool updateStructure(const PoseGraph& g, Cache& c, const LmOptions& options, boo
     c.edge_ij.push_back(a >= 0 && b >= 0 ? c.system.slot(a, b) : detail::BlockSlot{});
   }
   for (int v : c.prior_v) c.prior_jj.push_back(c.system.slot(c.position[v], c.position[v]));
-  c.ldlt.analyzePattern(c.system.matrix());
+  c.cholesky.analyzePattern(c.system.matrix(), g.vertexDof());
   c.vertices = n, c.edges = g.edges().size(), c.priors = g.priors().size();
   c.analysed = true;
   return false;
@@ -284,10 +284,9 @@ void runLm(LmProblem<M>& problem, Cache& cache, const LmOptions& options, Optimi
     ++summary.iterations;
     std::copy(H.valuePtr(), H.valuePtr() + H.nonZeros(), H_damped.valuePtr());
     for (Eigen::Index k = 0; k < H.rows(); ++k) H_damped.valuePtr()[diagonal[k]] += lambda * damping[k];
-    cache.ldlt.factorize(H_damped);
     bool accepted = false;
-    if (cache.ldlt.info() == Eigen::Success) {
-      const Eigen::VectorXd delta = cache.ldlt.solve(-gradient);
+    if (cache.cholesky.factorize(H_damped)) {
+      const Eigen::VectorXd delta = cache.cholesky.solve(-gradient);
       if (delta.norm() <= options.parameter_tolerance * (problem.stateNorm() + options.parameter_tolerance)) {
         summary.termination = Termination::kParameterTolerance;
         return;
@@ -346,8 +345,7 @@ std::vector<Eigen::MatrixXd> covariancesWith(const PoseGraph& g, const std::vect
   problem.linearise(gradient);
   std::vector<Eigen::MatrixXd> out(ids.size(), Eigen::MatrixXd::Zero(D, D));
   if (cache.system.blocks() == 0) return out;
-  cache.ldlt.factorize(cache.system.matrix());
-  if (cache.ldlt.info() != Eigen::Success || (cache.ldlt.vectorD().array() <= 0).any())
+  if (!cache.cholesky.factorize(cache.system.matrix()))
     throw std::runtime_error("marginal covariance: the information matrix is singular");
   constexpr std::size_t kChunk = 32;  // right-hand sides per solve, bounds memory
   const Eigen::Index n = cache.system.matrix().rows();
@@ -357,7 +355,7 @@ std::vector<Eigen::MatrixXd> covariancesWith(const PoseGraph& g, const std::vect
     for (std::size_t k = 0; k < count; ++k)
       if (const int p = cache.position[g.vertexIndex(ids[first + k])]; p >= 0)
         rhs.block<D, D>(p * D, D * k).setIdentity();
-    const Eigen::MatrixXd columns = cache.ldlt.solve(rhs);
+    const Eigen::MatrixXd columns = cache.cholesky.solve(rhs);
     for (std::size_t k = 0; k < count; ++k)
       if (const int p = cache.position[g.vertexIndex(ids[first + k])]; p >= 0)
         out[first + k] = columns.block<D, D>(p * D, D * k);

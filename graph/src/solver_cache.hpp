@@ -1,17 +1,15 @@
 #pragma once
 // What optimize() keeps between calls: the block ordering, the sparsity
 // pattern of the normal equations and the symbolic Cholesky analysis.
-#include <Eigen/SparseCholesky>
 #include <vector>
 
 #include "block_system.hpp"
+#include "sparse_cholesky.hpp"
 #include "tslam/graph/pose_graph.hpp"
 
 namespace tslam::graph {
 
 struct PoseGraph::SolverCache {
-  using Ldlt = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>>;
-
   // Structure the cache was built for (vertices, edges, priors are append-only).
   std::size_t vertices = 0, edges = 0, priors = 0;
   std::size_t vertices_at_full_ordering = 0;
@@ -20,7 +18,7 @@ struct PoseGraph::SolverCache {
   std::vector<int> edge_i, edge_j, prior_v;  // vertex indices of each measurement
   std::vector<detail::BlockSlot> edge_ii, edge_jj, edge_ij, prior_jj;
   detail::BlockSystem system;
-  Ldlt ldlt;
+  detail::SparseCholesky cholesky;
   bool analysed = false;
 };
 

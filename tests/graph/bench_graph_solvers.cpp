@@ -3,8 +3,8 @@
 // the same initial estimate with the same residual (g2o convention); then
 // SE-Sync's objective F at our solution against the published F*; then the
 // false-loop-closure robustness experiment. Prints tables; not a unit test.
-#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -45,8 +45,12 @@ std::map<std::string, double> publishedOptima(const fs::path& data) {
   return out;
 }
 
-double millisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+// Process CPU time: the machine is shared, wall time would measure the
+// neighbours. Both solvers run on one thread.
+double cpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
 const std::vector<std::string> kDatasets{"intel.g2o",
@@ -62,20 +66,24 @@ const std::vector<std::string> kDatasets{"intel.g2o",
                                          "sphere_bignoise_vertex3.g2o"};
 
 void compareWithCeres(const fs::path& dir) {
-  std::printf("\n== chi2 (g2o convention) and wall time, from the file's initial estimate ==\n");
-  std::printf("%-28s %6s %6s %12s | %14s %4s %9s | %14s %4s %9s | %9s %10s\n", "dataset", "V", "E", "chi2 init",
-              "ours chi2", "it", "ours ms", "ceres chi2", "it", "ceres ms", "ms ratio", "chi2 rel");
+  std::printf("\n== chi2 (g2o convention) and process CPU time, from the file's initial estimate ==\n");
+  std::printf("%-28s %6s %6s %12s | %14s %4s %11s | %14s %4s %12s | %9s %10s\n", "dataset", "V", "E", "chi2 init",
+              "ours chi2", "it", "ours cpu ms", "ceres chi2", "it", "ceres cpu ms", "cpu ratio", "chi2 rel");
   for (const std::string& name : kDatasets) {
     if (!fs::exists(dir / name)) continue;
     const G2oFile file = readG2o(dir / name);
     PoseGraph ours = file.graph;
+    const double start = cpuMs();
     const OptimizeSummary s = ours.optimize();
-    std::printf("%-28s %6zu %6zu %12.6g | %14.8g %4d %9.1f |", name.c_str(), ours.vertices().size(),
-                ours.edges().size(), s.chi2_initial, s.chi2_final, s.iterations, s.solve_ms);
+    const double ours_ms = cpuMs() - start;
+    std::printf("%-28s %6zu %6zu %12.6g | %14.8g %4d %11.1f |", name.c_str(), ours.vertices().size(),
+                ours.edges().size(), s.chi2_initial, s.chi2_final, s.iterations, ours_ms);
 #ifdef TSLAM_HAVE_CERES
     PoseGraph peer = file.graph;
+    const double ceres_start = cpuMs();
     const CeresResult c = solveWithCeres(peer, s.gauge_fixed);
-    std::printf(" %14.8g %4d %9.1f | %9.3f %10.2e\n", peer.chi2(), c.iterations, c.solve_ms, s.solve_ms / c.solve_ms,
+    const double ceres_ms = cpuMs() - ceres_start;
+    std::printf(" %14.8g %4d %12.1f | %9.3f %10.2e\n", peer.chi2(), c.iterations, ceres_ms, ours_ms / ceres_ms,
                 (s.chi2_final - peer.chi2()) / peer.chi2());
 #else
     std::printf(" %14s %4s %9s | %9s %10s\n", "(no Ceres)", "-", "-", "-", "-");
@@ -86,8 +94,8 @@ void compareWithCeres(const fs::path& dir) {
 void compareWithSesync(const fs::path& data) {
   const auto optima = publishedOptima(data);
   std::printf("\n== SE-Sync objective F at our solution (--sesync-weights) vs published F* ==\n");
-  std::printf("%-22s %10s | %12s %10s %8s | %12s %10s %8s\n", "dataset", "F*", "F (file)", "rel", "ms", "F (chordal)",
-              "rel", "ms");
+  std::printf("%-22s %10s | %12s %10s %8s | %12s %10s %8s\n", "dataset", "F*", "F (file)", "rel", "cpu ms",
+              "F (chordal)", "rel", "cpu ms");
   for (const auto& [name, F_star] : optima) {
     if (!fs::exists(data / "posegraph" / name)) continue;
     const G2oFile file = readG2o(data / "posegraph" / name);
@@ -95,11 +103,11 @@ void compareWithSesync(const fs::path& data) {
     for (bool chordal : {false, true}) {
       PoseGraph g = file.graph;
       applySesyncWeights(g);
-      const auto start = std::chrono::steady_clock::now();
+      const double start = cpuMs();
       if (chordal) chordalInitialise(g);
       g.optimize();
       const double F = sesyncObjective(g, file.graph);
-      std::printf(" %12.6g %10.2e %8.1f |", F, (F - F_star) / F_star, millisecondsSince(start));
+      std::printf(" %12.6g %10.2e %8.1f |", F, (F - F_star) / F_star, cpuMs() - start);
     }
     std::printf("\n");
   }
@@ -138,7 +146,7 @@ std::pair<double, double> positionDeviation(const PoseGraph& a, const PoseGraph&
 
 void robustness(const fs::path& dir) {
   std::printf("\n== 10%% random false loop closures: deviation from the clean solution (m) ==\n");
-  std::printf("%-22s %6s | %-8s %10s %10s %8s\n", "dataset", "false", "kernel", "RMS", "max", "ms");
+  std::printf("%-22s %6s | %-8s %10s %10s %8s\n", "dataset", "false", "kernel", "RMS", "max", "cpu ms");
   for (const std::string& name : {std::string("intel.g2o"), std::string("manhattan.g2o"), std::string("sphere2500.g2o"),
                                   std::string("parking-garage.g2o")}) {
     if (!fs::exists(dir / name)) continue;
@@ -165,6 +173,7 @@ void robustness(const fs::path& dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const fs::path data = dataDir(argc, argv);
   if (!fs::exists(data / "posegraph")) {
     std::fprintf(stderr, "no pose-graph data under %s (give DATA_DIR or set TSLAM_DATA_DIR)\n", data.c_str());
