@@ -14,6 +14,7 @@ packages=(
   libzstd-dev liblz4-dev libbz2-dev
   libusb-1.0-0-dev libgpiod-dev
   catch2 libbenchmark-dev
+  libsuitesparse-dev
   chromium  # test dependency: renders report.html headless (tests/export)
 )
 for arg in "$@"; do
