@@ -14,6 +14,7 @@ tslam_add_module(app
     src/config_yaml.cpp
     src/config_registration.cpp
     src/config_sim.cpp
+    src/config_graph.cpp
     src/evaluation.cpp
     src/map_image.cpp
   DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph tslam::opencv
@@ -23,6 +24,7 @@ add_executable(tunnelslam
   src/main.cpp
   src/cmd_bench.cpp
   src/cmd_config.cpp
+  src/cmd_graph.cpp
   src/cmd_register.cpp
   src/cmd_sim.cpp
   src/cmd_version.cpp)

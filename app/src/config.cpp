@@ -28,6 +28,8 @@ void describe(ConfigVisitor& v, Config& c) {
   v.section("backends", "which backend serves each device", [&] { describe(v, c.backends); });
   v.section("registration", "scan matching: sampling, normals, ICP", [&] { describe(v, c.registration); });
   v.section("sim", "the simulated world, robot and sensors (backend 'sim')", [&] { describe(v, c.sim); });
+  v.section("graph", "pose graph: sparse Levenberg-Marquardt, robust kernels, neighbour search",
+            [&] { describe(v, c.graph); });
 }
 
 }  // namespace tslam::app

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "tslam/app/config_schema.hpp"
+#include "tslam/graph/graph_config.hpp"
 #include "tslam/registration/registration_config.hpp"
 #include "tslam/hal/sim/sim_config.hpp"
 
@@ -31,10 +32,12 @@ struct Config {
   RunConfig run;
   BackendsConfig backends;
   hal::sim::SimConfig sim;
+  graph::GraphConfig graph;  // section added by config_graph.cpp
 };
 
 void describe(ConfigVisitor& v, hal::sim::SimConfig& config);  // app/src/config_sim.cpp
 void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/src/config_registration.cpp
+void describe(ConfigVisitor& v, graph::GraphConfig& config);  // app/src/config_graph.cpp
 void describe(ConfigVisitor& v, Config& config);
 
 // Parses YAML text; `source` names it in error messages (usually the path).

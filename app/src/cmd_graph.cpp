@@ -1,0 +1,133 @@
+// tunnelslam graph optimize: read a g2o pose graph, optimise it with our
+// sparse Levenberg-Marquardt, write the result and print the figures.
+#include <chrono>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "tslam/graph/g2o_io.hpp"
+#include "tslam/graph/graph_config.hpp"
+#include "tslam/graph/initialisation.hpp"
+#include "tslam/graph/sesync.hpp"
+
+namespace tslam::app::cli {
+
+namespace {
+
+struct OptimizeArgs {
+  std::string input, output;
+  std::string robust = "none";
+  double robust_width = 1.0;
+  std::string init = "file";
+  bool sesync_weights = false;
+  bool json = false;
+  int max_iterations = graph::LmOptions{}.max_iterations;
+};
+
+// Applies --init; returns what was done, for the report.
+std::string initialise(graph::G2oFile& file, const std::string& init) {
+  graph::PoseGraph& g = file.graph;
+  if (init == "chordal") {
+    graph::chordalInitialise(g);
+    return "chordal relaxation";
+  }
+  if (init == "odometry") {
+    std::vector<bool> known(g.vertices().size(), false);
+    bool any_fixed = false;
+    for (std::size_t v = 0; v < known.size(); ++v) any_fixed = any_fixed || (known[v] = g.vertices()[v].fixed);
+    if (!any_fixed && !known.empty()) known[0] = true;
+    graph::composeSpanningTree(g, known);
+    return "odometry composed along a spanning tree";
+  }
+  return file.composed_vertices > 0 ? "file (vertices without VERTEX lines composed from edges)" : "file";
+}
+
+void runOptimize(const OptimizeArgs& a) {
+  graph::G2oFile file;
+  try {
+    file = graph::readG2o(std::filesystem::path(a.input));
+  } catch (const graph::G2oError& e) {
+    throw CommandFailure(e.what());
+  }
+  for (const std::string& note : file.notes) std::cerr << "tunnelslam graph: " << a.input << ": " << note << "\n";
+  graph::PoseGraph& g = file.graph;
+  const graph::PoseGraph original_weights = g;
+  if (a.sesync_weights) graph::applySesyncWeights(g);
+  const graph::RobustKernel kernel{graph::kernelTypeFromName(a.robust), a.robust_width};
+  for (std::size_t k = 0; k < g.edges().size(); ++k) g.edge(k).kernel = kernel;
+
+  const auto init_start = std::chrono::steady_clock::now();
+  const std::string init_done = initialise(file, a.init);
+  const double init_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - init_start).count();
+  graph::LmOptions options = graph::GraphConfig{}.batch;
+  options.max_iterations = a.max_iterations;
+  const graph::OptimizeSummary s = g.optimize(options);
+  const double F = graph::sesyncObjective(g, original_weights);
+  if (!a.output.empty()) graph::writeG2o(std::filesystem::path(a.output), g);
+
+  if (a.json) {
+    nlohmann::json j = {{"input", a.input},
+                        {"vertices", g.vertices().size()},
+                        {"edges", g.edges().size()},
+                        {"dimension", g.dimension() == graph::Dimension::kSE2 ? "SE2" : "SE3"},
+                        {"init", a.init},
+                        {"init_ms", init_ms},
+                        {"robust", a.robust},
+                        {"sesync_weights", a.sesync_weights},
+                        {"chi2_initial", s.chi2_initial},
+                        {"chi2_final", s.chi2_final},
+                        {"cost_initial", s.cost_initial},
+                        {"cost_final", s.cost_final},
+                        {"iterations", s.iterations},
+                        {"accepted_steps", s.accepted_steps},
+                        {"solve_ms", s.solve_ms},
+                        {"termination", graph::terminationName(s.termination)},
+                        {"sesync_objective", F},
+                        {"notes", file.notes}};
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << a.input << ": " << g.vertices().size() << " vertices, " << g.edges().size() << " edges ("
+            << (g.dimension() == graph::Dimension::kSE2 ? "SE(2)" : "SE(3)") << ")\n"
+            << "  initial estimate: " << init_done << " (" << init_ms << " ms)\n"
+            << "  weights: " << (a.sesync_weights ? "SE-Sync isotropic" : "file information matrices")
+            << ", robust kernel: " << a.robust << "\n"
+            << "  chi2 (g2o convention): " << s.chi2_initial << " -> " << s.chi2_final << "\n";
+  if (a.robust != "none") std::cout << "  robust cost: " << s.cost_initial << " -> " << s.cost_final << "\n";
+  std::cout << "  iterations: " << s.iterations << " (" << s.accepted_steps << " accepted), "
+            << graph::terminationName(s.termination) << ", " << s.solve_ms << " ms\n"
+            << "  SE-Sync objective F at the solution: " << F << "\n";
+  if (!a.output.empty()) std::cout << "  written: " << a.output << "\n";
+}
+
+}  // namespace
+
+void addGraphCommand(CLI::App& app) {
+  auto* graph_cmd = app.add_subcommand("graph", "pose-graph tools (g2o files)");
+  graph_cmd->require_subcommand(1);
+  auto* cmd = graph_cmd->add_subcommand("optimize", "optimise a g2o pose graph with our sparse Levenberg-Marquardt");
+  auto args = std::make_shared<OptimizeArgs>();
+  cmd->add_option("input", args->input, "g2o file (VERTEX_SE2/SE3:QUAT, EDGE_SE2/SE3:QUAT, FIX)")->required();
+  cmd->add_option("-o,--output", args->output, "write the optimised graph here (g2o)")->type_name("OUT.g2o");
+  cmd->add_option("--robust", args->robust, "robust kernel on every edge")
+      ->check(CLI::IsMember({"none", "huber", "cauchy", "dcs"}))
+      ->capture_default_str();
+  cmd->add_option("--robust-width", args->robust_width, "kernel width: Huber/Cauchy in sigmas, DCS Phi in chi2")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option(
+         "--init", args->init,
+         "initial estimate: the file's vertices, odometry composed along a spanning tree, or chordal relaxation")
+      ->check(CLI::IsMember({"file", "odometry", "chordal"}))
+      ->capture_default_str();
+  cmd->add_flag("--sesync-weights", args->sesync_weights,
+                "replace every edge's information by SE-Sync's isotropic weights (compare F with published F*)");
+  cmd->add_option("--max-iterations", args->max_iterations, "LM iteration limit")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_flag("--json", args->json, "print one JSON object instead of text");
+  cmd->callback([args] { runOptimize(*args); });
+}
+
+}  // namespace tslam::app::cli
