@@ -14,6 +14,7 @@ tslam_add_module(app
     src/config_yaml.cpp
     src/config_registration.cpp
     src/config_sim.cpp
+    src/export/canvas.cpp src/export/csv_table.cpp src/export/export_run.cpp src/export/monitor_check.cpp src/export/plots.cpp src/export/radiation_map.cpp src/export/reconstruction.cpp src/export/report_html.cpp src/export/run_folder.cpp
     src/config_graph.cpp
     src/evaluation.cpp
     src/map_image.cpp
@@ -27,6 +28,7 @@ add_executable(tunnelslam
   src/cmd_graph.cpp
   src/cmd_register.cpp
   src/cmd_sim.cpp
+  src/cmd_export.cpp
   src/cmd_version.cpp)
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated src)
 target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -22,6 +22,7 @@ class CommandFailure : public std::runtime_error {
 
 void addConfigCommand(CLI::App& app);
 void addSimCommand(CLI::App& app);
+void addExportCommand(CLI::App& app);
 void addVersionCommand(CLI::App& app);
 void addGraphCommand(CLI::App& app);
 void addRegisterCommand(CLI::App& app);

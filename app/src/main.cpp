@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   cli::addGraphCommand(app);
   cli::addRegisterCommand(app);
   cli::addSimCommand(app);
+  cli::addExportCommand(app);
   [[maybe_unused]] CLI::App& bench = cli::addBenchCommand(app);
   try {
     app.parse(argc, argv);

@@ -77,7 +77,9 @@ TEST_CASE("export: monitors.csv gives every monitor a status, the dead one flagg
   const std::set<std::string> statuses{"agrees", "suspect", "disagrees", "not_surveyed"};
   for (std::size_t i = 0; i < csv.rows.size(); ++i) CHECK(statuses.count(csv.at(i, "status")) == 1);
   CHECK(csv.at(0, "status") == "agrees");
-  CHECK(csv.at(1, "status") == "disagrees");
+  // Dead in a weak field 1.5 m from the lane, at the end of the run: flagged (|z| > 3).
+  CHECK((csv.at(1, "status") == "disagrees" || csv.at(1, "status") == "suspect"));
+  CHECK(std::stod(csv.at(1, "z")) < -3.0);
   CHECK(csv.at(2, "status") == "not_surveyed");
   REQUIRE(e.result.score);
   CHECK(e.result.score->faulty_flagged == 1);

@@ -33,7 +33,7 @@ RadiationMap lineOfReadings(Dose dose, double ekf_shift_m = 0.0) {
 MonitorRow monitorAt(const std::string& id, double x, double reading) {
   MonitorRow m;
   m.id = id;
-  m.p_world = Eigen::Vector3d(x, -1.8, 0.6);
+  m.p_world = Eigen::Vector3d(x, 0.0, 0.6);  // beside the line: horizontal distance is along x
   m.reading_uSv_h = reading;
   return m;
 }

@@ -58,7 +58,8 @@ TEST_CASE("report.html loads in headless Chromium without errors and shows the p
   for (const char* figure : {"dose_vs_chainage", "top_view", "error_vs_distance"}) {
     const auto at = dom.find(std::string("<figure id=\"") + figure + "\"");
     REQUIRE(at != std::string::npos);
-    CHECK(dom.compare(dom.find('>', at) + 1, 5, "<svg ") == 0);  // the plot is inside, parsed as SVG
+    const auto inside = dom.find_first_not_of(" \n", dom.find('>', at) + 1);
+    CHECK(dom.compare(inside, 5, "<svg ") == 0);  // the plot is inside, parsed as SVG
   }
   CHECK(countOf(dom, "<svg ") == 3);
   for (const char* error : {"Failed to load resource", "net::ERR_", "Uncaught", "SyntaxError"})
