@@ -25,6 +25,7 @@ add_executable(tunnelslam
   src/main.cpp
   src/cmd_bench.cpp
   src/cmd_config.cpp
+  src/cmd_eval.cpp
   src/cmd_graph.cpp
   src/cmd_register.cpp
   src/cmd_sim.cpp

@@ -24,6 +24,7 @@ void addConfigCommand(CLI::App& app);
 void addSimCommand(CLI::App& app);
 void addExportCommand(CLI::App& app);
 void addVersionCommand(CLI::App& app);
+void addEvalCommand(CLI::App& app);
 void addGraphCommand(CLI::App& app);
 void addRegisterCommand(CLI::App& app);
 // Returns the `bench` parent; bench subcommands are added to it.

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
       "--version", [] { return cli::versionText(); }, "print version, build and compiled-in backends");
   cli::addVersionCommand(app);
   cli::addConfigCommand(app);
+  cli::addEvalCommand(app);
   cli::addGraphCommand(app);
   cli::addRegisterCommand(app);
   cli::addSimCommand(app);

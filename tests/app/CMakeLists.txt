@@ -3,5 +3,7 @@ tslam_add_test_suite(tslam_app_tests
     test_config.cpp
     test_cli.cpp
     test_cli_register.cpp
+    test_cli_eval.cpp
+    test_evaluation.cpp
   DEPENDS tslam::app)
 add_dependencies(tslam_app_tests tunnelslam)
