@@ -15,6 +15,7 @@ namespace {
 // the aligned depth has a usable return.
 struct FrameFeatures {
   hal::Time stamp{};
+  cv::Mat gray;  // CV_32F, for the patch tracking of the next frame's matches
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   std::vector<std::optional<Eigen::Vector3d>> points_camera;
@@ -78,6 +79,47 @@ void refineSubPixel(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints) {
   }
 }
 
+// Inverse-compositional Lucas-Kanade (translation only): moves `px_cur` so
+// that the patch around it in `cur` matches the patch around `px_prev` in
+// `prev`. Independent corner detections in two frames disagree by a fraction
+// of a pixel; tracking the previous point's patch does not. False when the
+// patch has no texture in two directions or the solution wanders off.
+bool trackPatch(const cv::Mat& prev, const cv::Mat& cur, const cv::Point2f& px_prev, cv::Point2f& px_cur, int window_px,
+                double max_shift_px) {
+  const cv::Size size(window_px, window_px);
+  const float half = 0.5f * static_cast<float>(window_px + 2);
+  auto inside = [&](const cv::Mat& img, const cv::Point2f& p) {
+    return p.x > half && p.y > half && p.x < static_cast<float>(img.cols) - half &&
+           p.y < static_cast<float>(img.rows) - half;
+  };
+  if (!inside(prev, px_prev) || !inside(cur, px_cur)) return false;
+  cv::Mat templ, wide, gx, gy;
+  cv::getRectSubPix(prev, cv::Size(window_px + 2, window_px + 2), px_prev, wide, CV_32F);
+  templ = wide(cv::Rect(1, 1, window_px, window_px)).clone();
+  cv::Sobel(wide, gx, CV_32F, 1, 0, 3, 0.125);
+  cv::Sobel(wide, gy, CV_32F, 0, 1, 3, 0.125);
+  gx = gx(cv::Rect(1, 1, window_px, window_px));
+  gy = gy(cv::Rect(1, 1, window_px, window_px));
+  const double hxx = gx.dot(gx), hxy = gx.dot(gy), hyy = gy.dot(gy);
+  const double det = hxx * hyy - hxy * hxy;
+  // Both eigenvalues of the structure tensor well above zero: a corner.
+  if (det <= 1e-3 * (hxx + hyy) * (hxx + hyy) || hxx + hyy <= 0) return false;
+  const cv::Point2f start = px_cur;
+  cv::Mat patch, diff;
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    if (!inside(cur, px_cur)) return false;
+    cv::getRectSubPix(cur, size, px_cur, patch, CV_32F);
+    cv::subtract(patch, templ, diff);
+    const double bx = gx.dot(diff), by = gy.dot(diff);
+    const auto dx = static_cast<float>((hyy * bx - hxy * by) / det),
+               dy = static_cast<float>((hxx * by - hxy * bx) / det);
+    px_cur -= cv::Point2f(dx, dy);
+    if (cv::norm(px_cur - start) > max_shift_px) return false;
+    if (dx * dx + dy * dy < 1e-4f) break;
+  }
+  return true;
+}
+
 }  // namespace
 
 struct VisualOdometry::Impl {
@@ -100,6 +142,7 @@ struct VisualOdometry::Impl {
     f.stamp = frame.stamp;
     orb->detectAndCompute(gray, cv::noArray(), f.keypoints, f.descriptors);
     refineSubPixel(gray, f.keypoints);
+    gray.convertTo(f.gray, CV_32F);
     f.points_camera.reserve(f.keypoints.size());
     for (const auto& kp : f.keypoints) f.points_camera.push_back(backProject(frame, kp.pt, config));
     return f;
@@ -142,7 +185,12 @@ VoResult VisualOdometry::Impl::estimate(const FrameFeatures& prev, const FrameFe
   for (const auto& [p, c] : pairs) {
     const Eigen::Vector3d& X = *prev.points_camera[static_cast<std::size_t>(p)];
     object.emplace_back(X.x(), X.y(), X.z());
-    image.emplace_back(cur.keypoints[static_cast<std::size_t>(c)].pt);
+    cv::Point2f px = cur.keypoints[static_cast<std::size_t>(c)].pt;
+    if (config.track_window_px > 0 && !trackPatch(prev.gray, cur.gray, prev.keypoints[static_cast<std::size_t>(p)].pt,
+                                                  px, config.track_window_px, config.track_max_shift_px)) {
+      px = cur.keypoints[static_cast<std::size_t>(c)].pt;  // keep the detection; RANSAC judges it
+    }
+    image.emplace_back(px);
   }
   cv::Mat rvec, tvec;
   std::vector<int> ransac_inliers;

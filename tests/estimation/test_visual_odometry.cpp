@@ -1,11 +1,14 @@
-// Visual odometry on rendered RGB-D frames of a textured box room, with a
-// known camera motion between them.
+// Visual odometry on rendered RGB-D frames with a known camera motion between
+// them: a textured corridor rendered here, and the simulator's ring tunnel.
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "tslam/estimation/visual_odometry.hpp"
+#include "tslam/hal/sim/simulator.hpp"
 
 using namespace tslam;
 using namespace tslam::estimation;
@@ -95,7 +98,7 @@ constexpr double kDeg = 3.14159265358979 / 180.0;
 
 }  // namespace
 
-TEST_CASE("VO recovers known camera motions within a centimetre and a fifth of a degree") {
+TEST_CASE("VO recovers known camera motions within a few millimetres and a tenth of a degree") {
   const Eigen::Isometry3d T_world_c1 = motion(0.1, -0.1, 0.0, 0.0, 0.0, 0.0);
   const std::vector<Eigen::Isometry3d> motions{
       motion(0.0, 0.0, 0.15, 0.0, 0.0, 0.0),                             // 1.5 m/s at 10 Hz, straight
@@ -113,8 +116,8 @@ TEST_CASE("VO recovers known camera motions within a centimetre and a fifth of a
     const Vector6d error = logSE3(T_c1_c2.inverse() * r.increment->T_from_to_camera);
     INFO("translation error " << error.head<3>().norm() << " m, rotation error " << error.tail<3>().norm() / kDeg
                               << " deg, inliers " << r.inliers);
-    CHECK(error.head<3>().norm() < 0.015);
-    CHECK(error.tail<3>().norm() < 0.2 * kDeg);
+    CHECK(error.head<3>().norm() < 0.005);
+    CHECK(error.tail<3>().norm() < 0.1 * kDeg);
     // The covariance is positive definite and not wildly overconfident.
     const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(r.increment->covariance);
     CHECK(eig.eigenvalues().minCoeff() > 0);
@@ -139,4 +142,39 @@ TEST_CASE("VO abstains on a texture-poor wall and on invalid frames") {
   CHECK_THAT(vo.process(render(T_world_c1, 0.3)).reason, Contains("first frame"));
   hal::RgbdFrame same_time = render(T_world_c1, 0.3);
   CHECK_THAT(vo.process(same_time).reason, Contains("zero-length interval"));
+}
+
+TEST_CASE("VO on the simulator's RGB-D frames: millimetres per frame and an honest covariance") {
+  hal::sim::SimConfig config;  // the ring tunnel, D415-like depth noise, pixel noise, no anti-aliasing
+  config.lidar.enabled = false;
+  config.duration_s = 700.0;
+  const hal::sim::Simulator sim(config);
+  constexpr int kPairs = 24;
+  std::vector<double> translation_mm, rotation_deg;
+  double nees_sum = 0.0;
+  for (int i = 0; i < kPairs; ++i) {
+    const double t = 20.0 + 27.7 * i;  // spread along the route, driving or stopped
+    const hal::Time a = hal::timeFromSeconds(t), b = hal::timeFromSeconds(t + 0.1);
+    VisualOdometry vo{VoConfig{}};
+    vo.process(sim.renderCamera(a));
+    const VoResult r = vo.process(sim.renderCamera(b));
+    INFO("t " << t << ": " << r.reason);
+    REQUIRE(r.increment);
+    const Eigen::Isometry3d T_c1_c2 =
+        (sim.T_world_robot(a) * sim.T_robot_camera()).inverse() * sim.T_world_robot(b) * sim.T_robot_camera();
+    const Vector6d error = logSE3(T_c1_c2.inverse() * r.increment->T_from_to_camera);
+    translation_mm.push_back(1e3 * error.head<3>().norm());
+    rotation_deg.push_back(error.tail<3>().norm() / kDeg);
+    nees_sum += error.dot(r.increment->covariance.ldlt().solve(error));
+  }
+  std::sort(translation_mm.begin(), translation_mm.end());
+  std::sort(rotation_deg.begin(), rotation_deg.end());
+  INFO("median " << translation_mm[kPairs / 2] << " mm, " << rotation_deg[kPairs / 2] << " deg; worst "
+                 << translation_mm.back() << " mm, " << rotation_deg.back() << " deg; mean NEES " << nees_sum / kPairs);
+  CHECK(translation_mm[kPairs / 2] < 6.0);
+  CHECK(rotation_deg[kPairs / 2] < 0.07);
+  CHECK(translation_mm.back() < 20.0);
+  CHECK(rotation_deg.back() < 0.2);
+  // The mean of 24 chi-square(6) values exceeds 8.4 with probability ~0.1 %.
+  CHECK(nees_sum / kPairs < 8.4);
 }

@@ -28,11 +28,16 @@ struct VoConfig {
   double ransac_reprojection_px = 2.0;  // RANSAC inlier threshold
   int ransac_iterations = 200;
   double ransac_confidence = 0.999;
+  // Each match's position in the current frame is refined by tracking the
+  // previous key point's patch (Lucas-Kanade, translation only): window side
+  // in pixels (0: off) and how far the refinement may move the detection.
+  int track_window_px = 11;
+  double track_max_shift_px = 2.0;
   double error_filter_px = 1.5;       // after RANSAC: drop correspondences above this reprojection error
   int min_features = 50;              // fewer key points in a frame: texture-poor, no estimate
   int min_inliers = 30;               // fewer surviving correspondences: no estimate
   double pixel_sigma_floor_px = 0.5;  // lower bound of the per-pixel noise used for the covariance
-  double covariance_inflation = 4.0;  // accounts for depth noise of the 3D points (not in the PnP model)
+  double covariance_inflation = 1.5;  // depth noise of the 3D points is not in the PnP model; mildly conservative
 };
 
 struct VoResult {
