@@ -123,6 +123,20 @@ void recordCheckpoint(Combination& k, std::size_t i, const Eigen::Isometry3d& T_
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+// A long run reports each checkpoint as it is reached (stderr), so a run cut
+// short still leaves its figures.
+void reportProgress(const std::vector<Combination>& combos, std::size_t i, const std::string& label, double wall_s) {
+  std::cerr << std::fixed << std::setprecision(3) << "bench estimation: " << label << " reached after " << wall_s
+            << " s wall\n";
+  for (const auto& k : combos) {
+    const Drift& d = k.drift[i];
+    std::cerr << "  " << std::left << std::setw(14) << k.name << std::right << " final pos " << d.final_position_m
+              << " m, max pos " << d.max_position_m << " m, final hdg " << d.final_heading_deg << " deg, max hdg "
+              << d.max_heading_deg << " deg, NEES mean so far "
+              << k.nees_sum / static_cast<double>(std::max<std::size_t>(k.nees_samples, 1)) << "\n";
+  }
+}
+
 using Checkpoints = std::vector<std::pair<std::string, double>>;
 
 nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints& checkpoints, std::size_t imu_samples,
@@ -270,6 +284,7 @@ void runBench(const BenchOptions& opt) {
     }
     while (next_checkpoint < checkpoints.size() && driven_m >= checkpoints[next_checkpoint].second) {
       for (auto& k : combos) recordCheckpoint(k, next_checkpoint, T_world_robot);
+      reportProgress(combos, next_checkpoint, checkpoints[next_checkpoint].first, seconds(Clock::now() - wall_start));
       ++next_checkpoint;
     }
     if (driven_m >= target_m) break;

@@ -95,6 +95,10 @@ void describe(ConfigVisitor& v, est::VoConfig& c) {
   v.field("ransac_reprojection_px", c.ransac_reprojection_px, "PnP RANSAC inlier threshold", Range::positive());
   v.field("ransac_iterations", c.ransac_iterations, "PnP RANSAC iterations", Range::between(1, 100000));
   v.field("ransac_confidence", c.ransac_confidence, "PnP RANSAC confidence", Range::between(0.5, 0.999999));
+  v.field("track_window_px", c.track_window_px,
+          "side of the patch tracked to refine each match in the current frame (0: off)", Range::between(0, 63));
+  v.field("track_max_shift_px", c.track_max_shift_px, "how far the patch tracking may move a detection",
+          Range::positive());
   v.field("error_filter_px", c.error_filter_px, "after RANSAC, drop correspondences with a larger reprojection error",
           Range::positive());
   v.field("min_features", c.min_features, "fewer key points: texture-poor, no estimate", Range::atLeast(6));

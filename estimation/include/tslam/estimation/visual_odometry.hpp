@@ -1,7 +1,9 @@
 #pragma once
 // Visual odometry on consecutive RGB-D frames (OpenCV): ORB features,
-// brute-force Hamming matching with Lowe's ratio test, the previous frame's
-// depth lifting its key points to 3D, PnP with RANSAC, then an error filter
+// brute-force Hamming matching with Lowe's ratio test, each match's position
+// in the current frame refined by tracking the previous key point's patch
+// (Lucas-Kanade), the previous frame's depth lifting its key points to 3D,
+// PnP with RANSAC, then an error filter
 // dropping correspondences whose reprojection error exceeds a threshold and a
 // final least-squares refinement on the survivors. The covariance comes from
 // the refinement's Jacobian and its residuals. Scenes with too few features,
