@@ -17,8 +17,7 @@ build: deps
 demo: deps
 	cmake --preset release
 	cmake --build --preset release -j $(JOBS) --target tunnelslam
-	./build/release/app/tunnelslam --version
-	./build/release/app/tunnelslam config --print-defaults
+	./build/release/app/tunnelslam run $(DEMO_ARGS)
 
 test: build
 	ctest --preset $(PRESET)

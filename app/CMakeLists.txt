@@ -12,10 +12,19 @@ tslam_add_module(app
   SOURCES
     src/config.cpp
     src/config_yaml.cpp
+    src/door_anchoring.cpp
+    src/door_detector.cpp
+    src/keyframe_selector.cpp
+    src/keyframe_store.cpp
+    src/pipeline.cpp
+    src/config_pipeline.cpp
     src/config_registration.cpp
+    src/survey.cpp
+    src/scan_to_cloud.cpp
     src/config_sim.cpp
-    src/export/canvas.cpp src/export/csv_table.cpp src/export/export_run.cpp src/export/monitor_check.cpp src/export/plots.cpp src/export/radiation_map.cpp src/export/reconstruction.cpp src/export/report_html.cpp src/export/run_folder.cpp
+    src/config_estimation.cpp
     src/config_graph.cpp
+    src/export/canvas.cpp src/export/csv_table.cpp src/export/export_run.cpp src/export/monitor_check.cpp src/export/plots.cpp src/export/radiation_map.cpp src/export/reconstruction.cpp src/export/report_html.cpp src/export/run_folder.cpp
     src/evaluation.cpp
     src/map_image.cpp
   DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph tslam::opencv
@@ -24,12 +33,14 @@ tslam_add_module(app
 add_executable(tunnelslam
   src/main.cpp
   src/cmd_bench.cpp
+  src/cmd_bench_estimation.cpp
   src/cmd_config.cpp
-  src/cmd_eval.cpp
-  src/cmd_graph.cpp
-  src/cmd_register.cpp
   src/cmd_sim.cpp
   src/cmd_export.cpp
+  src/cmd_register.cpp
+  src/cmd_run.cpp
+  src/cmd_eval.cpp
+  src/cmd_graph.cpp
   src/cmd_version.cpp)
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated src)
 target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)

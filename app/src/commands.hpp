@@ -23,12 +23,14 @@ class CommandFailure : public std::runtime_error {
 void addConfigCommand(CLI::App& app);
 void addSimCommand(CLI::App& app);
 void addExportCommand(CLI::App& app);
+void addRunCommand(CLI::App& app);
 void addVersionCommand(CLI::App& app);
+void addRegisterCommand(CLI::App& app);
 void addEvalCommand(CLI::App& app);
 void addGraphCommand(CLI::App& app);
-void addRegisterCommand(CLI::App& app);
 // Returns the `bench` parent; bench subcommands are added to it.
 CLI::App& addBenchCommand(CLI::App& app);
+void addBenchEstimationCommand(CLI::App& bench);
 
 std::string versionText();
 

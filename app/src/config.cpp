@@ -26,10 +26,12 @@ void describe(ConfigVisitor& v, BackendsConfig& c) {
 void describe(ConfigVisitor& v, Config& c) {
   v.section("run", "what to run and where the outputs go", [&] { describe(v, c.run); });
   v.section("backends", "which backend serves each device", [&] { describe(v, c.backends); });
-  v.section("registration", "scan matching: sampling, normals, ICP", [&] { describe(v, c.registration); });
   v.section("sim", "the simulated world, robot and sensors (backend 'sim')", [&] { describe(v, c.sim); });
   v.section("graph", "pose graph: sparse Levenberg-Marquardt, robust kernels, neighbour search",
             [&] { describe(v, c.graph); });
+  v.section("estimation", "the EKF over wheel, inertial and visual odometry", [&] { describe(v, c.estimation); });
+  v.section("pipeline", "the SLAM flow: keyframes, fault tolerance, degeneracy, doors", [&] { describe(v, c.pipeline); });
+  v.section("registration", "scan matching: sampling, normals, ICP", [&] { describe(v, c.registration); });
 }
 
 }  // namespace tslam::app

@@ -11,12 +11,14 @@ int main(int argc, char** argv) {
       "--version", [] { return cli::versionText(); }, "print version, build and compiled-in backends");
   cli::addVersionCommand(app);
   cli::addConfigCommand(app);
-  cli::addEvalCommand(app);
-  cli::addGraphCommand(app);
-  cli::addRegisterCommand(app);
   cli::addSimCommand(app);
   cli::addExportCommand(app);
+  cli::addRegisterCommand(app);
+  cli::addRunCommand(app);
+  cli::addEvalCommand(app);
+  cli::addGraphCommand(app);
   [[maybe_unused]] CLI::App& bench = cli::addBenchCommand(app);
+  cli::addBenchEstimationCommand(bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,9 +6,11 @@
 #include <string>
 
 #include "tslam/app/config_schema.hpp"
+#include "tslam/app/pipeline_config.hpp"
+#include "tslam/estimation/odometry.hpp"
 #include "tslam/graph/graph_config.hpp"
-#include "tslam/registration/registration_config.hpp"
 #include "tslam/hal/sim/sim_config.hpp"
+#include "tslam/registration/registration_config.hpp"
 
 namespace tslam::app {
 
@@ -28,14 +30,18 @@ struct RunConfig {
 };
 
 struct Config {
-  registration::RegistrationConfig registration;  // section added by config_registration.cpp
   RunConfig run;
   BackendsConfig backends;
+  PipelineConfig pipeline;
   hal::sim::SimConfig sim;
-  graph::GraphConfig graph;  // section added by config_graph.cpp
+  estimation::EstimationConfig estimation;
+  registration::RegistrationConfig registration;  // section added by config_registration.cpp
+  graph::GraphConfig graph;                       // section added by config_graph.cpp
 };
 
 void describe(ConfigVisitor& v, hal::sim::SimConfig& config);  // app/src/config_sim.cpp
+void describe(ConfigVisitor& v, estimation::EstimationConfig& config);  // app/src/config_estimation.cpp
+void describe(ConfigVisitor& v, PipelineConfig& config);  // app/src/config_pipeline.cpp
 void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/src/config_registration.cpp
 void describe(ConfigVisitor& v, graph::GraphConfig& config);  // app/src/config_graph.cpp
 void describe(ConfigVisitor& v, Config& config);

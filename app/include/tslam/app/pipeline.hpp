@@ -1,0 +1,146 @@
+#pragma once
+// The SLAM pipeline: EKF -> SMS -> GGO, the paper's 14-step flow per
+// keyframe (pipeline.cpp numbers each step), with its fault-tolerance rules,
+// degenerate-direction handling and door anchoring.
+#include <Eigen/Geometry>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tslam/app/door_anchoring.hpp"
+#include "tslam/app/keyframe_selector.hpp"
+#include "tslam/app/keyframe_store.hpp"
+#include "tslam/app/pipeline_config.hpp"
+#include "tslam/estimation/odometry.hpp"
+#include "tslam/graph/graph_config.hpp"
+#include "tslam/graph/neighbour_search.hpp"
+#include "tslam/graph/pose_graph.hpp"
+#include "tslam/hal/source.hpp"
+#include "tslam/registration/registration.hpp"
+#include "tslam/registration/registration_config.hpp"
+
+namespace tslam::app {
+
+// What a run is given besides the sensor streams.
+struct PipelineSetup {
+  PipelineConfig pipeline;
+  estimation::EstimationConfig estimation;
+  registration::RegistrationConfig registration;
+  graph::GraphConfig graph;
+  Eigen::Isometry3d T_world_start = Eigen::Isometry3d::Identity();  // the charging station: a fixed vertex
+  std::vector<KnownDoor> doors;
+  std::filesystem::path keyframe_folder;  // where keyframe clouds are kept
+};
+
+// Why an SMS increment was not used (the EKF increment was used instead).
+enum class SmsVerdict { accepted, failed, ekf_disagreement, out_of_plane, low_fitness, first_keyframe };
+const char* toString(SmsVerdict verdict) noexcept;
+
+struct KeyframeRecord {
+  graph::VertexId id = 0;
+  hal::Time stamp{};
+  Eigen::Isometry3d T_world_robot_ekf = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_world_robot_sms = Eigen::Isometry3d::Identity();
+  Matrix6d ekf_covariance = Matrix6d::Zero();
+  double distance_m = 0.0;  // travelled since the start (EKF)
+  SmsVerdict sms = SmsVerdict::first_keyframe;
+  bool degenerate = false;  // the SMS match had unconstrained directions
+  int neighbour_edges = 0;
+  std::string door_id;  // anchored here, if any
+};
+
+// Milliseconds spent per stage.
+struct StageTiming {
+  double ekf_ms = 0, deskew_ms = 0, prepare_ms = 0, sms_ms = 0, neighbours_ms = 0, doors_ms = 0, optimise_ms = 0,
+         store_ms = 0;
+  double total() const {
+    return ekf_ms + deskew_ms + prepare_ms + sms_ms + neighbours_ms + doors_ms + optimise_ms + store_ms;
+  }
+};
+
+struct PipelineStats {
+  std::uint64_t messages = 0;
+  std::uint64_t clouds = 0;               // clouds seen from the configured source
+  std::uint64_t clouds_without_pose = 0;  // dropped: the EKF had no pose at their time
+  std::uint64_t sms_rejected_failed = 0, sms_rejected_ekf = 0, sms_rejected_plane = 0, sms_rejected_fitness = 0;
+  std::uint64_t degenerate_matches = 0;
+  std::uint64_t neighbour_attempts = 0, neighbour_edges = 0, neighbour_rejected = 0, loop_closures = 0;
+  std::uint64_t optimisations = 0;
+};
+
+class Pipeline {
+ public:
+  explicit Pipeline(PipelineSetup setup);
+  ~Pipeline();
+
+  // Feeds one message (any stream, in stamp order).
+  void process(const hal::SensorMessage& message);
+  // Processes what is pending and runs the final batch optimisation.
+  void finish();
+
+  const graph::PoseGraph& graph() const noexcept { return graph_; }
+  const std::vector<KeyframeRecord>& keyframes() const noexcept { return keyframes_; }
+  const std::vector<hal::RadiationReading>& radiation() const noexcept { return radiation_; }
+  const PipelineStats& stats() const noexcept { return stats_; }
+  const DoorStats& doorStats() const noexcept { return doors_.stats(); }
+  const StageTiming& timing() const noexcept { return timing_; }
+  const estimation::Odometry& odometry() const noexcept { return odometry_; }
+  const KeyframeStore& store() const noexcept { return store_; }
+  const PipelineSetup& setup() const noexcept { return setup_; }
+  // EKF pose in the world frame (T_world_start * T_odom_robot).
+  std::optional<Eigen::Isometry3d> ekfPoseWorld(hal::Time t) const;
+
+ private:
+  struct Cloud {
+    hal::Time stamp{};
+    hal::Time ready{};  // EKF data up to here is needed before processing
+    std::optional<hal::LidarScan> scan;
+    std::optional<hal::RgbdFrame> frame;
+  };
+  struct Match {
+    registration::RegistrationResult result;
+    Matrix6d prior_information = Matrix6d::Zero();
+  };
+
+  void processReadyClouds(bool flush);
+  void processCloud(const Cloud& cloud);
+  void addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf);
+  registration::PointCloud toRobotFrame(const Cloud& cloud);
+  Match matchWithPrior(const registration::PreparedCloud& source, const registration::PreparedCloud& target,
+                       const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const;
+  SmsVerdict judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const;
+  Matrix6d edgeInformation(const Match& match, bool use_match) const;
+  void addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance);
+  void matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud);
+  void optimise(const graph::LmOptions& options);
+
+  PipelineSetup setup_;
+  Eigen::Isometry3d T_robot_lidar_;
+  Eigen::Isometry3d T_robot_camera_;
+  estimation::Odometry odometry_;
+  std::unique_ptr<registration::Registration> registration_;
+  registration::SamplingConfig sampling_;
+  registration::NormalConfig normals_;
+  KeyframeSelector selector_;
+  KeyframeStore store_;
+  graph::PoseGraph graph_;
+  graph::KeyframeIndex index_;
+  DoorAnchoring doors_;
+
+  std::deque<Cloud> pending_;
+  std::vector<KeyframeRecord> keyframes_;
+  std::vector<hal::RadiationReading> radiation_;
+  std::shared_ptr<const registration::PreparedCloud> previous_cloud_;
+  Eigen::Isometry3d T_odom_previous_ = Eigen::Isometry3d::Identity();
+  int keyframes_since_optimisation_ = 0;
+  PipelineStats stats_;
+  StageTiming timing_;
+};
+
+// T_robot_sensor from a configured extrinsic (degrees, Z-Y-X).
+Eigen::Isometry3d toIsometry(const ExtrinsicConfig& extrinsic);
+
+}  // namespace tslam::app

@@ -1,0 +1,110 @@
+#pragma once
+// Configuration of the SLAM pipeline (the paper's 14-step flow and its
+// fault-tolerance rules). Mapped to the `pipeline` YAML section in
+// app/src/config_pipeline.cpp; the stages' own configs live beside them.
+#include <string>
+#include <vector>
+
+#include "tslam/app/keyframe_selector.hpp"
+
+namespace tslam::app {
+
+// A calibrated extrinsic T_robot_sensor: translation and roll/pitch/yaw
+// (Z-Y-X, degrees).
+struct ExtrinsicConfig {
+  std::vector<double> xyz_m{0.0, 0.0, 0.0};
+  std::vector<double> rpy_deg{0.0, 0.0, 0.0};
+};
+
+// The paper's fault-tolerance rules (a)-(g), each switchable.
+struct FaultToleranceConfig {
+  // (a) an SMS increment that disagrees with the EKF increment by more than
+  // this is dropped (the EKF increment is used instead).
+  bool check_ekf_agreement = true;
+  double max_ekf_disagreement_m = 0.5;
+  double max_ekf_disagreement_deg = 5.0;
+  // (b) floor removal before matching.
+  bool remove_floor = false;
+  // (c) range filter (near/far), metres.
+  bool range_filter = true;
+  double near_m = 0.5;
+  double far_m = 40.0;
+  // (d) a ground robot cannot roll or pitch by itself: an SMS increment whose
+  // roll/pitch differs from the EKF's (which sees gravity) by more than this
+  // is dropped.
+  bool check_planar_motion = true;
+  double max_out_of_plane_deg = 2.0;
+  // (e) matches with fitness (inlier ratio) below this are dropped.
+  bool check_fitness = true;
+  double min_fitness = 0.3;
+  // (f) the edge information is the ICP information scaled by the fitness.
+  bool fitness_weighting = true;
+  // ICP's information assumes independent residuals and is overconfident:
+  // no match is trusted to better than this (metres, strongest direction).
+  double edge_sigma_floor_m = 0.05;
+  // (g) cubic smoothing spline over the output trajectory (0: off).
+  double spline_smoothing = 0.0;
+};
+
+// Degenerate directions (a featureless corridor's axis): keep the EKF there.
+struct DegeneracyConfig {
+  bool handle = true;  // off: trust ICP in every direction, as the paper does
+  // The EKF increment's standard deviation, used as the prior of every match
+  // and as the odometry edge's information in degenerate directions:
+  // sigma = base + per_metre * distance travelled.
+  double odom_sigma_base_m = 0.01;
+  double odom_sigma_per_m = 0.02;
+  double odom_sigma_base_deg = 0.1;
+  double odom_sigma_deg_per_m = 0.2;
+};
+
+// Recognising a section door in the cloud and anchoring the graph there.
+struct DoorConfig {
+  bool enabled = true;
+  double min_range_m = 3.0;   // look for a wall across the tunnel this far ahead...
+  double max_range_m = 15.0;  // ...and no farther
+  double half_width_m = 1.6;  // half the lateral band searched (robot frame)
+  double min_height_m = 0.3;  // vertical band searched, above the robot base
+  double max_height_m = 2.9;
+  double bin_m = 0.1;                // depth histogram bin
+  double min_coverage = 0.55;        // fraction of the lateral band the wall must cover
+  int min_points = 40;               // points on the wall
+  double association_gate_m = 25.0;  // predicted vs known door position
+  double track_tolerance_m = 0.5;    // consecutive detections must agree this well
+  int confirmations = 2;             // consecutive consistent detections before anchoring
+  double sigma_along_m = 0.05;       // anchor's standard deviations
+  double sigma_across_m = 0.15;
+  double sigma_vertical_m = 0.5;
+  double sigma_yaw_deg = 1.0;
+  double sigma_tilt_deg = 5.0;
+};
+
+struct NeighbourMatchConfig {
+  double min_fitness = 0.5;       // stricter than odometry: a wrong edge is worse than none
+  double max_correction_m = 2.0;  // a match moving the pose more than this vs the graph is dropped
+  double max_correction_deg = 10.0;
+};
+
+struct OptimisationConfig {
+  int every_keyframes = 10;  // incremental optimisation every N keyframes (and at each anchor)
+};
+
+struct PipelineConfig {
+  std::string cloud_source = "lidar";  // lidar | camera
+  bool deskew = true;                  // undo motion during the LIDAR sweep with the EKF poses
+  ExtrinsicConfig lidar_extrinsic{{0.25, 0.0, 0.75}, {0.0, 0.0, -90.0}};
+  ExtrinsicConfig camera_extrinsic{{0.35, 0.0, 0.55}, {-90.0, 0.0, -90.0}};
+  int camera_pixel_stride = 4;  // back-project every Nth pixel of the depth image
+  KeyframeConfig keyframes;
+  FaultToleranceConfig fault_tolerance;
+  DegeneracyConfig degeneracy;
+  DoorConfig doors;
+  NeighbourMatchConfig neighbours;
+  OptimisationConfig optimisation;
+  // Each keyframe's roll/pitch tied to the EKF's (which sees gravity).
+  bool gravity_prior = true;
+  double gravity_prior_sigma_floor_deg = 0.1;
+  std::size_t cloud_cache = 64;  // keyframe clouds kept in memory; the rest on disk
+};
+
+}  // namespace tslam::app

@@ -1,0 +1,64 @@
+#pragma once
+// A whole survey: a message source driven through the pipeline, timed,
+// scored against ground truth when there is one, and its results written
+// (step 14). `tunnelslam run` is a thin CLI over this.
+#include <Eigen/Geometry>
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "tslam/app/config.hpp"
+#include "tslam/app/pipeline.hpp"
+
+namespace tslam::app {
+
+struct TrajectoryError {
+  double rms_m = 0.0;
+  double max_m = 0.0;
+  double final_m = 0.0;
+};
+
+struct SurveySummary {
+  std::string source;       // "sim:ring", a log file, ...
+  double duration_s = 0.0;  // survey time covered (first to last message)
+  double distance_m = 0.0;  // travelled, from the optimised trajectory
+  std::size_t keyframes = 0;
+  std::size_t edges = 0;
+  std::size_t loop_closures = 0;
+  int doors_anchored = 0;
+  DoorStats doors;
+  PipelineStats pipeline;
+  StageTiming timing;
+  double processing_s = 0.0;     // pipeline time (the simulator's is not in it)
+  double source_s = 0.0;         // time spent producing the messages (simulation, reading)
+  double realtime_factor = 0.0;  // duration_s / processing_s
+  double peak_rss_mib = 0.0;
+  bool stopped_early = false;  // interrupted (Ctrl-C / SIGTERM); the outputs hold what was computed
+  std::optional<std::map<std::string, TrajectoryError>> error;  // ekf / sms / ggo, when ground truth exists
+};
+
+struct SurveyOptions {
+  std::filesystem::path out_dir;
+  // Set asynchronously (signal handler) to stop cleanly after the current message.
+  const std::atomic<bool>* stop = nullptr;
+  // Called now and then with the fraction done (0..1) for a progress bar.
+  std::function<void(double)> progress;
+};
+
+// Runs the pipeline on the simulator configured in config.sim and writes
+// every output (and the simulator's ground-truth files under sim/) to
+// options.out_dir.
+SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& options);
+
+// Writes summary.json.
+void writeSummary(const std::filesystem::path& path, const SurveySummary& summary);
+// The summary as printed at the end of a run.
+std::string formatSummary(const SurveySummary& summary);
+
+// The PipelineSetup a configuration describes (stage configs, extrinsics).
+PipelineSetup pipelineSetup(const Config& config);
+
+}  // namespace tslam::app

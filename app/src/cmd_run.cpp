@@ -1,0 +1,87 @@
+// tunnelslam run: the main job. With no arguments, a simulated survey of the
+// ring tunnel with the built-in defaults; --config FILE runs what it configures.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "commands.hpp"
+#include "tslam/app/config.hpp"
+#include "tslam/app/survey.hpp"
+
+namespace tslam::app::cli {
+
+namespace {
+
+// The one piece of process-wide state: a signal handler can reach nothing else.
+std::atomic<bool> g_stop_requested{false};
+
+void onStopSignal(int) {
+  if (g_stop_requested.exchange(true)) _exit(130);  // a second signal: exit at once
+}
+
+void printProgress(double fraction) {
+  constexpr int kWidth = 40;
+  const int filled = static_cast<int>(fraction * kWidth);
+  std::cerr << "\r[" << std::string(static_cast<std::size_t>(filled), '#')
+            << std::string(static_cast<std::size_t>(kWidth - filled), ' ') << "] " << static_cast<int>(fraction * 100)
+            << "%" << (fraction >= 1.0 ? "\n" : "") << std::flush;
+}
+
+struct RunArgs {
+  std::string config_file;
+  std::string out_dir;
+  std::string world;
+  double duration_s = -1;
+  bool quiet = false;
+};
+
+Config configFor(const RunArgs& args) {
+  Config config;
+  // The built-in default survey: about 1.3 km of the ring with its doors, a
+  // LIDAR survey (the camera's rendering would triple the simulation time).
+  config.sim.duration_s = 900.0;
+  config.sim.camera.enabled = false;
+  if (!args.config_file.empty()) {
+    try {
+      config = loadConfig(args.config_file);
+    } catch (const ConfigError& e) {
+      throw CommandFailure(std::string("invalid configuration:\n") + e.what());
+    }
+  }
+  if (!args.world.empty()) config.sim.world = args.world;
+  if (args.duration_s >= 0) config.sim.duration_s = args.duration_s;
+  if (!args.out_dir.empty()) config.run.out_dir = args.out_dir;
+  return config;
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  auto* cmd = app.add_subcommand(
+      "run", "run the SLAM pipeline; with no arguments a simulated LIDAR survey of ~1.3 km of the ring tunnel");
+  cmd->add_option("--config", args->config_file, "configuration file (see `tunnelslam config --print-defaults`)")
+      ->type_name("FILE")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", args->out_dir, "output folder (default: run.out_dir, ./tunnelslam-run)")->type_name("DIR");
+  cmd->add_option("--world", args->world, "simulated world, overrides sim.world")
+      ->check(CLI::IsMember({"ring", "room", "city"}));
+  cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--quiet", args->quiet, "no progress bar");
+  cmd->callback([args] {
+    const Config config = configFor(*args);
+    std::signal(SIGINT, onStopSignal);
+    std::signal(SIGTERM, onStopSignal);
+    SurveyOptions options;
+    options.out_dir = config.run.out_dir;
+    options.stop = &g_stop_requested;
+    if (!args->quiet && isatty(STDERR_FILENO)) options.progress = printProgress;
+    const SurveySummary summary = runSimulatedSurvey(config, options);
+    std::cout << formatSummary(summary) << "outputs in " << options.out_dir.string() << "/\n";
+  });
+}
+
+}  // namespace tslam::app::cli

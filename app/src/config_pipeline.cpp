@@ -1,0 +1,99 @@
+// YAML schema of the `pipeline` section (PipelineConfig).
+#include "tslam/app/config.hpp"
+
+namespace tslam::app {
+
+namespace {
+
+void describe(ConfigVisitor& v, ExtrinsicConfig& c) {
+  v.field("xyz_m", c.xyz_m, 3, "translation of the sensor in the robot frame, metres");
+  v.field("rpy_deg", c.rpy_deg, 3, "roll, pitch, yaw of the sensor in the robot frame (Z-Y-X), degrees");
+}
+
+void describe(ConfigVisitor& v, KeyframeConfig& c) {
+  v.field("distance_m", c.distance_m, "new keyframe after this much translation", Range::positive());
+  v.field("angle_deg", c.angle_deg, "new keyframe after this much rotation", Range::positive());
+  v.field("interval_s", c.interval_s, "new keyframe after this long (0: never by time)", Range::atLeast(0));
+}
+
+void describe(ConfigVisitor& v, FaultToleranceConfig& c) {
+  v.field("check_ekf_agreement", c.check_ekf_agreement, "(a) drop SMS increments that disagree with the EKF's");
+  v.field("max_ekf_disagreement_m", c.max_ekf_disagreement_m, "(a) translation threshold", Range::positive());
+  v.field("max_ekf_disagreement_deg", c.max_ekf_disagreement_deg, "(a) rotation threshold", Range::positive());
+  v.field("remove_floor", c.remove_floor, "(b) remove the floor (RANSAC plane) before matching");
+  v.field("range_filter", c.range_filter, "(c) keep only returns between near_m and far_m");
+  v.field("near_m", c.near_m, "(c) near limit", Range::atLeast(0));
+  v.field("far_m", c.far_m, "(c) far limit", Range::positive());
+  v.field("check_planar_motion", c.check_planar_motion, "(d) drop SMS increments that tilt unlike the EKF's");
+  v.field("max_out_of_plane_deg", c.max_out_of_plane_deg, "(d) tilt threshold", Range::positive());
+  v.field("check_fitness", c.check_fitness, "(e) drop matches whose fitness is below min_fitness");
+  v.field("min_fitness", c.min_fitness, "(e) fitness (inlier ratio) threshold", Range::between(0, 1));
+  v.field("fitness_weighting", c.fitness_weighting, "(f) scale edge information by the match fitness");
+  v.field("edge_sigma_floor_m", c.edge_sigma_floor_m, "no match is trusted to better than this", Range::positive());
+  v.field("spline_smoothing", c.spline_smoothing,
+          "(g) cubic smoothing spline over the output trajectory: smoothing weight (0: off)", Range::atLeast(0));
+}
+
+void describe(ConfigVisitor& v, DegeneracyConfig& c) {
+  v.field("handle", c.handle, "keep the EKF in directions the match does not constrain");
+  v.field("odom_sigma_base_m", c.odom_sigma_base_m, "EKF increment sigma: constant part, metres", Range::positive());
+  v.field("odom_sigma_per_m", c.odom_sigma_per_m, "EKF increment sigma: per metre travelled", Range::atLeast(0));
+  v.field("odom_sigma_base_deg", c.odom_sigma_base_deg, "EKF increment rotation sigma: constant part",
+          Range::positive());
+  v.field("odom_sigma_deg_per_m", c.odom_sigma_deg_per_m, "EKF increment rotation sigma: per metre", Range::atLeast(0));
+}
+
+void describe(ConfigVisitor& v, DoorConfig& c) {
+  v.field("enabled", c.enabled, "recognise section doors in the cloud and anchor the graph there");
+  v.field("min_range_m", c.min_range_m, "nearest door wall searched ahead", Range::positive());
+  v.field("max_range_m", c.max_range_m, "farthest door wall searched ahead", Range::positive());
+  v.field("half_width_m", c.half_width_m, "half width of the searched lateral band", Range::positive());
+  v.field("min_height_m", c.min_height_m, "bottom of the searched band above the robot base", Range());
+  v.field("max_height_m", c.max_height_m, "top of the searched band", Range());
+  v.field("bin_m", c.bin_m, "depth histogram bin", Range::positive());
+  v.field("min_coverage", c.min_coverage, "fraction of the band a door wall covers", Range::between(0, 1));
+  v.field("min_points", c.min_points, "points on a door wall", Range::atLeast(1));
+  v.field("association_gate_m", c.association_gate_m, "predicted vs known door position gate", Range::positive());
+  v.field("track_tolerance_m", c.track_tolerance_m, "consecutive detections must agree this well", Range::positive());
+  v.field("confirmations", c.confirmations, "consecutive consistent detections before anchoring", Range::atLeast(1));
+  v.field("sigma_along_m", c.sigma_along_m, "anchor sigma along the tunnel", Range::positive());
+  v.field("sigma_across_m", c.sigma_across_m, "anchor sigma across the tunnel", Range::positive());
+  v.field("sigma_vertical_m", c.sigma_vertical_m, "anchor sigma vertically", Range::positive());
+  v.field("sigma_yaw_deg", c.sigma_yaw_deg, "anchor sigma of the heading", Range::positive());
+  v.field("sigma_tilt_deg", c.sigma_tilt_deg, "anchor sigma of roll and pitch", Range::positive());
+}
+
+void describe(ConfigVisitor& v, NeighbourMatchConfig& c) {
+  v.field("min_fitness", c.min_fitness, "neighbour matches below this fitness are dropped", Range::between(0, 1));
+  v.field("max_correction_m", c.max_correction_m, "drop matches moving the pose more than this vs the graph",
+          Range::positive());
+  v.field("max_correction_deg", c.max_correction_deg, "same, rotation", Range::positive());
+}
+
+}  // namespace
+
+void describe(ConfigVisitor& v, PipelineConfig& c) {
+  v.choice("cloud_source", c.cloud_source, {"lidar", "camera"}, "which sensor's clouds are matched");
+  v.field("deskew", c.deskew, "undo the robot's motion during a LIDAR sweep with the EKF poses");
+  v.section("lidar_extrinsic", "T_robot_lidar, the calibrated LIDAR mounting", [&] { describe(v, c.lidar_extrinsic); });
+  v.section("camera_extrinsic", "T_robot_camera, the calibrated camera mounting (optical frame)",
+            [&] { describe(v, c.camera_extrinsic); });
+  v.field("camera_pixel_stride", c.camera_pixel_stride, "back-project every Nth depth pixel", Range::atLeast(1));
+  v.section("keyframes", "when a new keyframe is taken (step 1)", [&] { describe(v, c.keyframes); });
+  v.section("fault_tolerance", "the paper's rules (a)-(g)", [&] { describe(v, c.fault_tolerance); });
+  v.section("degeneracy", "directions ICP cannot observe (a featureless corridor's axis)",
+            [&] { describe(v, c.degeneracy); });
+  v.section("doors", "section door recognition and anchoring (step 10)", [&] { describe(v, c.doors); });
+  v.section("neighbours", "acceptance of matches against graph neighbours (step 9)",
+            [&] { describe(v, c.neighbours); });
+  v.field("optimise_every_keyframes", c.optimisation.every_keyframes,
+          "incremental optimisation every N keyframes (and at each anchor)", Range::atLeast(1));
+  v.field("gravity_prior", c.gravity_prior, "tie each keyframe's roll/pitch to the EKF's (which sees gravity)");
+  v.field("gravity_prior_sigma_floor_deg", c.gravity_prior_sigma_floor_deg,
+          "the roll/pitch prior is never tighter than this", Range::positive());
+  int cache = static_cast<int>(c.cloud_cache);
+  v.field("cloud_cache", cache, "keyframe clouds kept in memory (the rest are on disk)", Range::atLeast(2));
+  c.cloud_cache = static_cast<std::size_t>(cache);
+}
+
+}  // namespace tslam::app

@@ -1,0 +1,414 @@
+// The paper's flow, one keyframe at a time. Each numbered step below is one
+// of the 14 steps of the method (docs/pipeline.md).
+#include "tslam/app/pipeline.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "tslam/app/door_detector.hpp"
+#include "tslam/app/scan_to_cloud.hpp"
+#include "tslam/registration/filters.hpp"
+
+namespace tslam::app {
+
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+// Pending clouds are processed anyway once this many wait for EKF data (a
+// source without IMU/encoders must not stall the pipeline).
+constexpr std::size_t kMaxPendingClouds = 8;
+
+class StopWatch {
+ public:
+  explicit StopWatch(double& total_ms) : total_ms_(total_ms), start_(std::chrono::steady_clock::now()) {}
+  ~StopWatch() {
+    total_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+  }
+  StopWatch(const StopWatch&) = delete;
+  StopWatch& operator=(const StopWatch&) = delete;
+
+ private:
+  double& total_ms_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+double rotationAngle(const Eigen::Isometry3d& T) { return Eigen::AngleAxisd(T.rotation()).angle(); }
+
+// Angle between the z axes of two orientations: roll/pitch disagreement.
+double tiltAngle(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b) {
+  const double c = std::clamp(R_a.col(2).dot(R_b.col(2)), -1.0, 1.0);
+  return std::acos(c);
+}
+
+// g2o's rotation error is the quaternion's vector part, half the angle; the
+// registration's tangent uses the full angle.
+Matrix6d tangentToG2o(const Matrix6d& information_tangent) {
+  Eigen::Matrix<double, 6, 1> m;
+  m << 1, 1, 1, 2, 2, 2;
+  return m.asDiagonal() * information_tangent * m.asDiagonal();
+}
+
+}  // namespace
+
+const char* toString(SmsVerdict verdict) noexcept {
+  switch (verdict) {
+    case SmsVerdict::accepted: return "accepted";
+    case SmsVerdict::failed: return "failed";
+    case SmsVerdict::ekf_disagreement: return "ekf_disagreement";
+    case SmsVerdict::out_of_plane: return "out_of_plane";
+    case SmsVerdict::low_fitness: return "low_fitness";
+    case SmsVerdict::first_keyframe: return "first_keyframe";
+  }
+  return "unknown";
+}
+
+Eigen::Isometry3d toIsometry(const ExtrinsicConfig& e) {
+  if (e.xyz_m.size() != 3 || e.rpy_deg.size() != 3)
+    throw std::invalid_argument("extrinsic: xyz_m and rpy_deg need exactly 3 values each");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(e.xyz_m[0], e.xyz_m[1], e.xyz_m[2]);
+  T.linear() = (Eigen::AngleAxisd(e.rpy_deg[2] * kDegToRad, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(e.rpy_deg[1] * kDegToRad, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(e.rpy_deg[0] * kDegToRad, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  return T;
+}
+
+namespace {
+
+// (b), (c): floor removal and the range filter are the sampler's.
+registration::SamplingConfig samplingFor(const PipelineSetup& setup) {
+  registration::SamplingConfig sampling = setup.registration.sampling;
+  const auto& ft = setup.pipeline.fault_tolerance;
+  sampling.remove_floor = ft.remove_floor;
+  sampling.near_m = ft.range_filter ? ft.near_m : 0.0;
+  sampling.far_m = ft.range_filter ? ft.far_m : std::numeric_limits<double>::infinity();
+  return sampling;
+}
+
+// Normals face the sensor that saw the points.
+registration::NormalConfig normalsFacing(registration::NormalConfig normals, const Eigen::Isometry3d& T_robot_sensor) {
+  normals.viewpoint = T_robot_sensor.translation().cast<float>();
+  return normals;
+}
+
+}  // namespace
+
+Pipeline::Pipeline(PipelineSetup setup)
+    : setup_(std::move(setup)),
+      T_robot_lidar_(toIsometry(setup_.pipeline.lidar_extrinsic)),
+      T_robot_camera_(toIsometry(setup_.pipeline.camera_extrinsic)),
+      odometry_(setup_.estimation),
+      registration_(registration::makeRegistration(setup_.registration)),
+      sampling_(samplingFor(setup_)),
+      normals_(normalsFacing(setup_.registration.normals,
+                             setup_.pipeline.cloud_source == "camera" ? T_robot_camera_ : T_robot_lidar_)),
+      selector_(setup_.pipeline.keyframes),
+      store_(setup_.keyframe_folder, setup_.pipeline.cloud_cache, normals_),
+      graph_(graph::Dimension::kSE3),
+      doors_(setup_.doors, setup_.pipeline.doors) {}
+
+Pipeline::~Pipeline() = default;
+
+std::optional<Eigen::Isometry3d> Pipeline::ekfPoseWorld(hal::Time t) const {
+  const auto pose = odometry_.poseAt(t);
+  if (!pose) return std::nullopt;
+  return setup_.T_world_start * pose->T_odom_robot;
+}
+
+void Pipeline::process(const hal::SensorMessage& message) {
+  ++stats_.messages;
+  const bool lidar_source = setup_.pipeline.cloud_source == "lidar";
+  if (const auto* reading = std::get_if<hal::RadiationReading>(&message)) {
+    radiation_.push_back(*reading);
+  } else if (const auto* scan = std::get_if<hal::LidarScan>(&message)) {
+    if (lidar_source) pending_.push_back(Cloud{scan->stamp, sweepEnd(*scan), *scan, std::nullopt});
+  } else {
+    {
+      StopWatch watch(timing_.ekf_ms);
+      odometry_.process(message);
+    }
+    if (const auto* frame = std::get_if<hal::RgbdFrame>(&message); frame && !lidar_source)
+      pending_.push_back(Cloud{frame->stamp, frame->stamp, std::nullopt, *frame});
+  }
+  processReadyClouds(false);
+}
+
+void Pipeline::processReadyClouds(bool flush) {
+  while (!pending_.empty()) {
+    const auto newest = odometry_.ekf().newestTime();
+    const bool ready = newest && *newest >= pending_.front().ready;
+    if (!ready && !flush && pending_.size() < kMaxPendingClouds) return;
+    const Cloud cloud = std::move(pending_.front());
+    pending_.pop_front();
+    processCloud(cloud);
+  }
+}
+
+void Pipeline::processCloud(const Cloud& cloud) {
+  ++stats_.clouds;
+  // Step 1: the EKF pose at the cloud's time; a keyframe if it moved enough.
+  const auto ekf = odometry_.poseAt(cloud.stamp);
+  if (!ekf) {
+    ++stats_.clouds_without_pose;
+    return;
+  }
+  if (!selector_.isKeyframe(cloud.stamp, ekf->T_odom_robot)) return;
+  selector_.accept(cloud.stamp, ekf->T_odom_robot);
+  addKeyframe(cloud, *ekf);
+}
+
+registration::PointCloud Pipeline::toRobotFrame(const Cloud& cloud) {
+  StopWatch watch(timing_.deskew_ms);
+  if (cloud.frame) return rgbdToRobot(*cloud.frame, T_robot_camera_, setup_.pipeline.camera_pixel_stride);
+  PoseLookup lookup;
+  if (setup_.pipeline.deskew)
+    lookup = [this](hal::Time t) -> std::optional<Eigen::Isometry3d> {
+      const auto pose = odometry_.poseAt(t);
+      return pose ? std::optional(pose->T_odom_robot) : std::nullopt;
+    };
+  return lidarToRobot(*cloud.scan, T_robot_lidar_, lookup);
+}
+
+Pipeline::Match Pipeline::matchWithPrior(const registration::PreparedCloud& source,
+                                         const registration::PreparedCloud& target,
+                                         const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const {
+  const auto& d = setup_.pipeline.degeneracy;
+  const double sigma_t = d.odom_sigma_base_m + d.odom_sigma_per_m * path_distance_m;
+  const double sigma_r = (d.odom_sigma_base_deg + d.odom_sigma_deg_per_m * path_distance_m) * kDegToRad;
+  Match match;
+  match.prior_information.diagonal() << 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t),
+      1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r);
+  std::optional<registration::MotionPrior> prior;
+  if (d.handle) prior = registration::MotionPrior{T_target_source_guess, match.prior_information};
+  match.result = registration_->align(source, target, T_target_source_guess, prior);
+  return match;
+}
+
+SmsVerdict Pipeline::judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const {
+  const auto& ft = setup_.pipeline.fault_tolerance;
+  const auto& r = match.result;
+  if (!r.ok()) return SmsVerdict::failed;
+  // (e) fitness threshold.
+  if (ft.check_fitness && r.fitness < ft.min_fitness) return SmsVerdict::low_fitness;
+  // (d) a ground robot does not tilt on its own: roll/pitch must follow the EKF's.
+  if (ft.check_planar_motion &&
+      tiltAngle(r.T_target_source.linear(), T_prev_cur_ekf.linear()) > ft.max_out_of_plane_deg * kDegToRad)
+    return SmsVerdict::out_of_plane;
+  // (a) agreement with the EKF increment.
+  if (ft.check_ekf_agreement) {
+    const Eigen::Isometry3d T_diff = T_prev_cur_ekf.inverse() * r.T_target_source;
+    if (T_diff.translation().norm() > ft.max_ekf_disagreement_m ||
+        rotationAngle(T_diff) > ft.max_ekf_disagreement_deg * kDegToRad)
+      return SmsVerdict::ekf_disagreement;
+  }
+  return SmsVerdict::accepted;
+}
+
+Matrix6d Pipeline::edgeInformation(const Match& match, bool use_match) const {
+  if (!use_match) return tangentToG2o(match.prior_information);
+  const auto& r = match.result;
+  const auto& ft = setup_.pipeline.fault_tolerance;
+  Matrix6d info = r.information;
+  // (f) match quality in the weight.
+  if (ft.fitness_weighting) info *= r.fitness;
+  // ICP's information assumes independent residuals and is far too
+  // confident; no match is trusted beyond edge_sigma_floor_m.
+  const double strongest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(info.topLeftCorner<3, 3>()).eigenvalues()(2);
+  const double ceiling = 1.0 / (ft.edge_sigma_floor_m * ft.edge_sigma_floor_m);
+  if (strongest > ceiling) info *= ceiling / strongest;
+  // Degenerate directions: no information from the match there, the
+  // odometry's instead (the match kept the prior there, too).
+  if (setup_.pipeline.degeneracy.handle && r.degenerate()) {
+    Eigen::MatrixXd directions(6, static_cast<Eigen::Index>(r.degenerate_directions.size()));
+    for (std::size_t i = 0; i < r.degenerate_directions.size(); ++i)
+      directions.col(static_cast<Eigen::Index>(i)) = r.degenerate_directions[i];
+    const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(directions).householderQ() *
+                              Eigen::MatrixXd::Identity(6, directions.cols());
+    const Matrix6d in_degenerate = Q * Q.transpose();
+    const Matrix6d constrained = Matrix6d::Identity() - in_degenerate;
+    info = constrained * info * constrained + in_degenerate * match.prior_information * in_degenerate;
+  }
+  return tangentToG2o(0.5 * (info + info.transpose()));
+}
+
+void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf) {
+  const auto id = static_cast<graph::VertexId>(keyframes_.size());
+  const bool first = keyframes_.empty();
+  KeyframeRecord record;
+  record.id = id;
+  record.stamp = cloud.stamp;
+  record.T_world_robot_ekf = setup_.T_world_start * ekf.T_odom_robot;
+  record.ekf_covariance = ekf.covariance;
+
+  // Step 2: frame change: the EKF increment since the last keyframe, applied onto the SMS pose.
+  const Eigen::Isometry3d T_prev_cur_ekf = T_odom_previous_.inverse() * ekf.T_odom_robot;
+  T_odom_previous_ = ekf.T_odom_robot;
+  record.distance_m = first ? 0.0 : keyframes_.back().distance_m + T_prev_cur_ekf.translation().norm();
+
+  // Steps 3-4: acquire the cloud, deskewed, in the robot frame (calibrated extrinsic).
+  const registration::PointCloud cloud_robot = toRobotFrame(cloud);
+  std::shared_ptr<const registration::PreparedCloud> prepared;
+  {
+    StopWatch watch(timing_.prepare_ms);
+    prepared = std::make_shared<const registration::PreparedCloud>(
+        registration::PreparedCloud::build(cloud_robot, sampling_, normals_));
+  }
+
+  // Step 5: SMS against the previous keyframe, the EKF increment as the guess.
+  Eigen::Isometry3d T_prev_cur = T_prev_cur_ekf;
+  Match sms;
+  if (!first) {
+    {
+      StopWatch watch(timing_.sms_ms);
+      sms = matchWithPrior(*prepared, *previous_cloud_, T_prev_cur_ekf, T_prev_cur_ekf.translation().norm());
+    }
+    record.sms = judgeSms(sms, T_prev_cur_ekf);
+    record.degenerate = sms.result.ok() && sms.result.degenerate();
+    stats_.degenerate_matches += record.degenerate;
+    switch (record.sms) {
+      case SmsVerdict::accepted: T_prev_cur = sms.result.T_target_source; break;
+      case SmsVerdict::failed: ++stats_.sms_rejected_failed; break;
+      case SmsVerdict::ekf_disagreement: ++stats_.sms_rejected_ekf; break;
+      case SmsVerdict::out_of_plane: ++stats_.sms_rejected_plane; break;
+      case SmsVerdict::low_fitness: ++stats_.sms_rejected_fitness; break;
+      case SmsVerdict::first_keyframe: break;
+    }
+  }
+  record.T_world_robot_sms = first ? record.T_world_robot_ekf : keyframes_.back().T_world_robot_sms * T_prev_cur;
+
+  // Step 6: frame change into GGO coordinates (the optimised previous pose).
+  const Eigen::Isometry3d T_world_cur = first ? record.T_world_robot_ekf : graph_.estimate(id - 1) * T_prev_cur;
+
+  // Step 7: the vertex with its cloud. The first keyframe is the start (charging
+  // station), a known pose: step 10 fixes it.
+  graph_.addVertex(id, T_world_cur, first);
+  {
+    StopWatch watch(timing_.store_ms);
+    store_.add(id, prepared);
+  }
+  keyframes_.push_back(record);
+  addGravityPrior(id, record.T_world_robot_ekf, ekf.covariance);
+  if (!first) {
+    // Step 11 (odometry edge), weighted by match quality.
+    graph::Edge edge;
+    edge.from = id - 1;
+    edge.to = id;
+    edge.T_from_to = T_prev_cur;
+    edge.information = edgeInformation(sms, record.sms == SmsVerdict::accepted);
+    edge.kernel = setup_.graph.odometry_kernel.kernel();
+    edge.kind = graph::EdgeKind::kOdometry;
+    graph_.addEdge(edge);
+  }
+
+  // Steps 8-9 (and 11): neighbours from the k-d tree, registered, each accepted match an edge.
+  {
+    StopWatch watch(timing_.neighbours_ms);
+    matchNeighbours(id, prepared);
+  }
+
+  // Step 10: anchor at a recognised section door.
+  bool anchored = false;
+  if (setup_.pipeline.doors.enabled) {
+    StopWatch watch(timing_.doors_ms);
+    const auto observation = detectDoor(cloud_robot.positions, setup_.pipeline.doors);
+    if (const auto anchor = doors_.update(observation, graph_.estimate(id))) {
+      graph::Prior prior;
+      prior.vertex = id;
+      prior.T_world_vertex = anchor->T_world_robot;
+      prior.information = anchor->information;
+      prior.kernel = setup_.graph.prior_kernel.kernel();
+      graph_.addPrior(prior);
+      keyframes_.back().door_id = anchor->door_id;
+      anchored = true;
+    }
+  }
+
+  // Steps 12-13: optimise (fully after an anchor: it corrects the stretch since the
+  // last one) and rebuild the k-d tree of vertex positions; otherwise just index it.
+  if (anchored) {
+    optimise(setup_.graph.batch);
+  } else if (++keyframes_since_optimisation_ >= setup_.pipeline.optimisation.every_keyframes) {
+    optimise(setup_.graph.incremental);
+  } else {
+    index_.add(id, graph_.estimate(id).translation());
+  }
+  previous_cloud_ = std::move(prepared);
+  // Step 14 (log results) is the results writer's, over keyframes() and graph().
+}
+
+// The IMU sees gravity, so the EKF's roll and pitch do not drift; scan
+// matching's do (a tiny tilt per match grows into metres of height over a
+// kilometre). Each keyframe gets the EKF's roll/pitch as a prior with the
+// EKF's own uncertainty; position and heading get none.
+void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
+                               const Matrix6d& ekf_covariance) {
+  const double floor_rad = setup_.pipeline.gravity_prior_sigma_floor_deg * kDegToRad;
+  if (!setup_.pipeline.gravity_prior) return;
+  graph::Prior prior;
+  prior.vertex = id;
+  prior.T_world_vertex = T_world_robot_ekf;
+  prior.information = Matrix6d::Zero();
+  for (int axis = 3; axis < 5; ++axis) {  // roll, pitch (robot frame)
+    const double sigma = std::max(std::sqrt(std::max(ekf_covariance(axis, axis), 0.0)), floor_rad);
+    prior.information(axis, axis) = 4.0 / (sigma * sigma);  // g2o: quaternion vector = half angle
+  }
+  graph_.addPrior(prior);
+}
+
+void Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud) {
+  const auto& nc = setup_.graph.neighbours;
+  std::unordered_set<graph::VertexId> exclude;
+  for (int i = 1; i <= std::max(1, nc.exclude_predecessors); ++i) exclude.insert(id - i);
+  const Eigen::Vector3d p_world = graph_.estimate(id).translation();
+  const auto neighbours = nc.radius_m > 0
+                              ? index_.withinRadius(p_world, nc.radius_m, static_cast<std::size_t>(nc.k), exclude)
+                              : index_.nearest(p_world, static_cast<std::size_t>(nc.k), exclude);
+  const auto& limits = setup_.pipeline.neighbours;
+  for (const auto& neighbour : neighbours) {
+    ++stats_.neighbour_attempts;
+    const auto target = store_.get(neighbour.id);
+    const Eigen::Isometry3d guess = graph_.estimate(neighbour.id).inverse() * graph_.estimate(id);
+    const double path_m = keyframes_.back().distance_m - keyframes_[static_cast<std::size_t>(neighbour.id)].distance_m;
+    const Match match = matchWithPrior(*cloud, *target, guess, std::abs(path_m));
+    const auto& r = match.result;
+    const Eigen::Isometry3d correction = guess.inverse() * r.T_target_source;
+    if (!r.ok() || r.fitness < limits.min_fitness || correction.translation().norm() > limits.max_correction_m ||
+        rotationAngle(correction) > limits.max_correction_deg * kDegToRad) {
+      ++stats_.neighbour_rejected;
+      continue;
+    }
+    // A neighbour far back along the path is a loop closure: it may be false,
+    // so it gets the loop-closure kernel.
+    const bool loop_closure = std::abs(path_m) > 3.0 * std::max(neighbour.distance_m, 5.0);
+    graph::Edge edge;
+    edge.from = neighbour.id;
+    edge.to = id;
+    edge.T_from_to = r.T_target_source;
+    edge.information = edgeInformation(match, true);
+    edge.kind = loop_closure ? graph::EdgeKind::kLoopClosure : graph::EdgeKind::kOther;
+    edge.kernel = loop_closure ? setup_.graph.loop_closure_kernel.kernel() : setup_.graph.odometry_kernel.kernel();
+    graph_.addEdge(edge);
+    ++stats_.neighbour_edges;
+    stats_.loop_closures += loop_closure;
+    ++keyframes_.back().neighbour_edges;
+  }
+}
+
+void Pipeline::optimise(const graph::LmOptions& options) {
+  StopWatch watch(timing_.optimise_ms);
+  graph_.optimize(options);
+  ++stats_.optimisations;
+  keyframes_since_optimisation_ = 0;
+  index_.rebuild(graph_);
+}
+
+void Pipeline::finish() {
+  processReadyClouds(true);
+  if (graph_.vertices().size() > 1) optimise(setup_.graph.batch);
+}
+
+}  // namespace tslam::app

@@ -1,0 +1,284 @@
+#include "tslam/app/survey.hpp"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tslam/app/evaluation.hpp"
+#include "tslam/graph/g2o_io.hpp"
+#include "tslam/hal/sim/simulator.hpp"
+
+namespace tslam::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+double peakRssMiB() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+std::vector<KnownDoor> knownDoors(const hal::sim::World& world) {
+  std::vector<KnownDoor> doors;
+  for (const auto& d : world.doors()) doors.push_back({d.id, d.T_world_door, d.wall_thickness_m});
+  return doors;
+}
+
+TrajectoryError errorAgainst(const std::vector<Eigen::Vector3d>& truth, const std::vector<Eigen::Vector3d>& estimate) {
+  TrajectoryError e;
+  double sum2 = 0.0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const double d = (truth[i] - estimate[i]).norm();
+    sum2 += d * d;
+    e.max_m = std::max(e.max_m, d);
+    e.final_m = d;
+  }
+  e.rms_m = truth.empty() ? 0.0 : std::sqrt(sum2 / static_cast<double>(truth.size()));
+  return e;
+}
+
+// Keyframe positions of the three stages against the ground truth at their stamps.
+std::map<std::string, TrajectoryError> scoreAgainstTruth(const Pipeline& pipeline, const hal::sim::Simulator& sim) {
+  std::vector<Eigen::Vector3d> truth, ekf, sms, ggo;
+  for (const auto& kf : pipeline.keyframes()) {
+    truth.push_back(sim.T_world_robot(kf.stamp).translation());
+    ekf.push_back(kf.T_world_robot_ekf.translation());
+    sms.push_back(kf.T_world_robot_sms.translation());
+    ggo.push_back(pipeline.graph().estimate(kf.id).translation());
+  }
+  return {{"ekf", errorAgainst(truth, ekf)}, {"sms", errorAgainst(truth, sms)}, {"ggo", errorAgainst(truth, ggo)}};
+}
+
+// g2o's core format has no unary priors; a prior is exactly an edge from a
+// fixed vertex at the world origin, so graph.g2o carries each door anchor as
+// an edge from one extra fixed vertex (id = last keyframe + 1).
+graph::PoseGraph graphForExport(const graph::PoseGraph& graph) {
+  graph::PoseGraph out(graph.dimension());
+  for (const auto& v : graph.vertices()) out.addVertex(v.id, v.T_world_vertex, v.fixed);
+  for (const auto& e : graph.edges()) out.addEdge(e);
+  if (graph.priors().empty()) return out;
+  const graph::VertexId world = graph.vertices().back().id + 1;
+  out.addVertex(world, Eigen::Isometry3d::Identity(), true);
+  for (const auto& p : graph.priors()) {
+    graph::Edge e;
+    e.from = world;
+    e.to = p.vertex;
+    e.T_from_to = p.T_world_vertex;
+    e.information = p.information;
+    e.kernel = p.kernel;
+    out.addEdge(e);
+  }
+  return out;
+}
+
+// keyframes.csv: the optimised positions with their marginal covariance
+// (for the radiation map's error bars) and the EKF's beside them.
+void writeKeyframeTable(const std::filesystem::path& path, const Pipeline& pipeline) {
+  const auto& graph = pipeline.graph();
+  std::vector<graph::VertexId> ids;
+  for (const auto& kf : pipeline.keyframes()) ids.push_back(kf.id);
+  std::vector<Eigen::Matrix3d> covariances(ids.size(), Eigen::Matrix3d::Zero());
+  if (ids.size() > 1) covariances = graph.positionCovariancesWorld(ids);
+  std::ofstream out(path);
+  out << "id,t,x,y,z,cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz,ekf_x,ekf_y,ekf_z,door_id\n" << std::setprecision(10);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const auto& kf = pipeline.keyframes()[i];
+    const Eigen::Vector3d p = graph.estimate(kf.id).translation();
+    const Eigen::Matrix3d& C = covariances[i];
+    const Eigen::Vector3d e = kf.T_world_robot_ekf.translation();
+    out << kf.id << ',' << hal::toSeconds(kf.stamp) << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << C(0, 0)
+        << ',' << C(0, 1) << ',' << C(0, 2) << ',' << C(1, 1) << ',' << C(1, 2) << ',' << C(2, 2) << ',' << e.x() << ','
+        << e.y() << ',' << e.z() << ',' << kf.door_id << '\n';
+  }
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+void writeRadiationReadings(const std::filesystem::path& path, const std::vector<hal::RadiationReading>& readings) {
+  std::ofstream out(path);
+  out << "t,counts,interval_s,dose_rate_uSv_h\n" << std::setprecision(12);
+  for (const auto& r : readings)
+    out << hal::toSeconds(r.stamp) << ',' << r.counts << ',' << r.interval_s << ',' << r.dose_rate_uSv_h << '\n';
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+// Step 14: trajectories of the three stages, the graph, the keyframe table,
+// the radiation readings and the effective configuration.
+void writeResults(const std::filesystem::path& dir, const Pipeline& pipeline, const Config& config) {
+  eval::Trajectory ekf, sms, ggo;
+  for (const auto& kf : pipeline.keyframes()) {
+    ekf.push_back({kf.stamp, kf.T_world_robot_ekf});
+    sms.push_back({kf.stamp, kf.T_world_robot_sms});
+    ggo.push_back({kf.stamp, pipeline.graph().estimate(kf.id)});
+  }
+  eval::writeTumTrajectory(dir / "trajectory_ekf.tum", ekf);
+  eval::writeTumTrajectory(dir / "trajectory_sms.tum", sms);
+  eval::writeTumTrajectory(dir / "trajectory_ggo.tum", ggo);
+  graph::writeG2o(dir / "graph.g2o", graphForExport(pipeline.graph()));
+  writeKeyframeTable(dir / "keyframes.csv", pipeline);
+  writeRadiationReadings(dir / "radiation_readings.csv", pipeline.radiation());
+  std::ofstream(dir / "config.yaml") << toYaml(config);
+}
+
+double pathLength(const graph::PoseGraph& graph) {
+  double length = 0.0;
+  const auto& v = graph.vertices();
+  for (std::size_t i = 1; i < v.size(); ++i)
+    length += (v[i].T_world_vertex.translation() - v[i - 1].T_world_vertex.translation()).norm();
+  return length;
+}
+
+}  // namespace
+
+PipelineSetup pipelineSetup(const Config& config) {
+  PipelineSetup setup;
+  setup.pipeline = config.pipeline;
+  setup.estimation = config.estimation;
+  setup.registration = config.registration;
+  setup.graph = config.graph;
+  return setup;
+}
+
+SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& options) {
+  std::filesystem::create_directories(options.out_dir);
+  SurveySummary summary;
+  summary.source = "sim:" + config.sim.world;
+
+  auto source_start = Clock::now();
+  hal::sim::Simulator sim(config.sim);
+  summary.source_s += secondsSince(source_start);
+
+  PipelineSetup setup = pipelineSetup(config);
+  setup.T_world_start = sim.T_world_robot(hal::Time{});
+  setup.doors = knownDoors(sim.world());
+  setup.keyframe_folder = options.out_dir / "keyframes";
+  Pipeline pipeline(std::move(setup));
+
+  const double end_s = hal::toSeconds(sim.endTime());
+  std::optional<hal::Time> first, last;
+  double next_progress = 0.0;
+  for (;;) {
+    if (options.stop && options.stop->load()) {
+      summary.stopped_early = true;
+      break;
+    }
+    source_start = Clock::now();
+    auto message = sim.next();
+    summary.source_s += secondsSince(source_start);
+    if (!message) break;
+    const hal::Time stamp = hal::stampOf(*message);
+    if (!first) first = stamp;
+    last = stamp;
+    const auto start = Clock::now();
+    pipeline.process(*message);
+    summary.processing_s += secondsSince(start);
+    if (options.progress && end_s > 0 && hal::toSeconds(stamp) >= next_progress) {
+      options.progress(hal::toSeconds(stamp) / end_s);
+      next_progress += end_s / 200;
+    }
+  }
+  const auto finish_start = Clock::now();
+  pipeline.finish();
+  summary.processing_s += secondsSince(finish_start);
+  if (options.progress) options.progress(1.0);
+
+  writeResults(options.out_dir, pipeline, config);
+  summary.duration_s = first ? hal::toSeconds(*last - *first) : 0.0;
+  summary.distance_m = pathLength(pipeline.graph());
+  summary.keyframes = pipeline.keyframes().size();
+  summary.edges = pipeline.graph().edges().size();
+  summary.loop_closures = pipeline.stats().loop_closures;
+  summary.doors = pipeline.doorStats();
+  summary.doors_anchored = summary.doors.anchored;
+  summary.pipeline = pipeline.stats();
+  summary.timing = pipeline.timing();
+  summary.realtime_factor = summary.processing_s > 0 ? summary.duration_s / summary.processing_s : 0.0;
+  summary.error = scoreAgainstTruth(pipeline, sim);
+  summary.peak_rss_mib = peakRssMiB();
+  writeSummary(options.out_dir / "summary.json", summary);
+  return summary;
+}
+
+void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
+  nlohmann::json j;
+  j["source"] = s.source;
+  j["duration_s"] = s.duration_s;
+  j["distance_m"] = s.distance_m;
+  j["keyframes"] = s.keyframes;
+  j["edges"] = s.edges;
+  j["loop_closures"] = s.loop_closures;
+  j["doors_anchored"] = s.doors_anchored;
+  j["doors"] = {{"detections", s.doors.detections},
+                {"associated", s.doors.associated},
+                {"rejected", s.doors.rejected},
+                {"anchored", s.doors.anchored},
+                {"missed", s.doors.missed}};
+  const auto& p = s.pipeline;
+  j["sms"] = {{"rejected_failed", p.sms_rejected_failed},
+              {"rejected_ekf_disagreement", p.sms_rejected_ekf},
+              {"rejected_out_of_plane", p.sms_rejected_plane},
+              {"rejected_low_fitness", p.sms_rejected_fitness},
+              {"degenerate_matches", p.degenerate_matches}};
+  j["neighbours"] = {
+      {"attempts", p.neighbour_attempts}, {"edges", p.neighbour_edges}, {"rejected", p.neighbour_rejected}};
+  j["processing_s"] = s.processing_s;
+  j["source_s"] = s.source_s;
+  j["realtime_factor"] = s.realtime_factor;
+  j["peak_rss_mib"] = s.peak_rss_mib;
+  j["stopped_early"] = s.stopped_early;
+  const auto& t = s.timing;
+  j["stage_ms"] = {{"ekf", t.ekf_ms},
+                   {"deskew", t.deskew_ms},
+                   {"prepare", t.prepare_ms},
+                   {"sms", t.sms_ms},
+                   {"neighbours", t.neighbours_ms},
+                   {"doors", t.doors_ms},
+                   {"optimise", t.optimise_ms},
+                   {"store", t.store_ms}};
+  if (s.error)
+    for (const auto& [stage, e] : *s.error)
+      j["error"][stage] = {{"rms_m", e.rms_m}, {"max_m", e.max_m}, {"final_m", e.final_m}};
+  std::ofstream out(path);
+  out << std::setw(2) << j << "\n";
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+std::string formatSummary(const SurveySummary& s) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(2);
+  o << "survey " << s.source << (s.stopped_early ? " (stopped early)" : "") << "\n";
+  o << "  distance        " << s.distance_m << " m over " << s.duration_s << " s\n";
+  o << "  keyframes       " << s.keyframes << ", edges " << s.edges << " (" << s.pipeline.neighbour_edges
+    << " neighbour, " << s.loop_closures << " loop closures)\n";
+  o << "  doors           " << s.doors.anchored << " anchored, " << s.doors.detections << " detections, "
+    << s.doors.rejected << " rejected, " << s.doors.missed << " missed\n";
+  o << "  SMS rejected    " << s.pipeline.sms_rejected_failed << " failed, " << s.pipeline.sms_rejected_ekf
+    << " EKF disagreement, " << s.pipeline.sms_rejected_plane << " out of plane, " << s.pipeline.sms_rejected_fitness
+    << " low fitness; " << s.pipeline.degenerate_matches << " degenerate\n";
+  o << "  processing      " << s.processing_s << " s (x" << s.realtime_factor << " real time); source " << s.source_s
+    << " s\n";
+  const auto& t = s.timing;
+  o << "  stage ms        ekf " << t.ekf_ms << ", deskew " << t.deskew_ms << ", prepare " << t.prepare_ms << ", sms "
+    << t.sms_ms << ", neighbours " << t.neighbours_ms << ", doors " << t.doors_ms << ", optimise " << t.optimise_ms
+    << ", store " << t.store_ms << "\n";
+  o << "  peak memory     " << s.peak_rss_mib << " MiB\n";
+  if (s.error) {
+    o << std::setprecision(3);
+    for (const char* stage : {"ekf", "sms", "ggo"}) {
+      const auto& e = s.error->at(stage);
+      o << "  error " << stage << "       rms " << e.rms_m << " m, max " << e.max_m << " m, final " << e.final_m
+        << " m\n";
+    }
+  }
+  return o.str();
+}
+
+}  // namespace tslam::app
