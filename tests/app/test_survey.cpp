@@ -1,0 +1,71 @@
+// The pipeline end to end on a short simulated stretch of the ring: a few
+// hundred metres with a section door. The full-ring figures are benchmarks.
+#include <catch2/catch.hpp>
+#include <filesystem>
+
+#include "test_support.hpp"
+#include "tslam/app/evaluation.hpp"
+#include "tslam/app/survey.hpp"
+
+using namespace tslam::app;
+
+namespace {
+
+Config shortRing() {
+  Config config;
+  config.sim.world = "ring";
+  config.sim.duration_s = 140.0;  // ~200 m
+  config.sim.ring.door_spacing_m = 120.0;
+  config.sim.ring.door_spacing_jitter_m = 10.0;
+  config.sim.camera.enabled = false;  // LIDAR survey: the camera only costs time here
+  return config;
+}
+
+}  // namespace
+
+TEST_CASE("a short simulated survey anchors at its doors and the graph beats both open chains") {
+  tslam::test::TempDir dir;
+  SurveyOptions options;
+  options.out_dir = dir.path();
+  const SurveySummary s = runSimulatedSurvey(shortRing(), options);
+  INFO(formatSummary(s));
+  CHECK(s.distance_m > 150.0);
+  CHECK(s.keyframes > 50);
+  CHECK(s.doors_anchored >= 1);
+  CHECK(s.doors.missed == 0);
+  REQUIRE(s.error);
+  // Measured here on this stretch: EKF rms 0.94 m, SMS 8.2 m, GGO 0.64 m
+  // (max 1.19 m). The floor (0.20 m rms) is not met yet: scan
+  // matching on the simulated VLP-16 clouds carries a few cm and a small
+  // pitch bias per match (docs/benchmarks.md). These bounds guard against
+  // regressions, and the graph must beat both open chains.
+  CHECK(s.error->at("ggo").rms_m < 1.0);
+  CHECK(s.error->at("ggo").max_m < 2.0);
+  CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
+  CHECK(s.error->at("ggo").rms_m < s.error->at("sms").rms_m);
+  for (const char* file : {"trajectory_ekf.tum", "trajectory_sms.tum", "trajectory_ggo.tum", "graph.g2o",
+                           "summary.json", "keyframes.csv", "radiation_readings.csv", "config.yaml"})
+    CHECK(std::filesystem::exists(dir / file));
+  const auto ggo = eval::readTumTrajectory(dir / "trajectory_ggo.tum");
+  CHECK(ggo.size() == s.keyframes);
+  // The effective configuration written with the run reads back.
+  CHECK_NOTHROW(loadConfig(dir / "config.yaml"));
+}
+
+TEST_CASE("a stop request ends the survey cleanly with its outputs written") {
+  tslam::test::TempDir dir;
+  std::atomic<bool> stop{false};
+  SurveyOptions options;
+  options.out_dir = dir.path();
+  options.stop = &stop;
+  options.progress = [&](double fraction) {
+    if (fraction > 0.3) stop = true;
+  };
+  Config config = shortRing();
+  const SurveySummary s = runSimulatedSurvey(config, options);
+  CHECK(s.stopped_early);
+  CHECK(s.duration_s < 0.5 * config.sim.duration_s);
+  CHECK(s.keyframes > 5);
+  CHECK(std::filesystem::exists(dir / "summary.json"));
+  CHECK(eval::readTumTrajectory(dir / "trajectory_ggo.tum").size() == s.keyframes);
+}
