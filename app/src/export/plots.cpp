@@ -60,7 +60,8 @@ std::vector<double> linearTicks(double a, double b) {
   const double decade = std::pow(10.0, std::floor(std::log10(raw)));
   const double step = decade * (raw / decade < 2 ? 2 : raw / decade < 5 ? 5 : 10);
   std::vector<double> ticks;
-  for (double t = std::ceil(a / step) * step; t <= b + 1e-9 * step; t += step) ticks.push_back(t);
+  for (double t = std::ceil(a / step) * step; t <= b + 1e-9 * step; t += step)
+    ticks.push_back(std::abs(t) < 1e-9 * step ? 0.0 : t);  // no "-0" label
   return ticks;
 }
 
