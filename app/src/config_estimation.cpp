@@ -59,6 +59,10 @@ void describe(ConfigVisitor& v, est::EkfConfig& c) {
           "gravity updates only when | |f| - g | is below this", Range::positive());
   v.field("gravity_unmodelled_accel_m_s2", c.gravity_unmodelled_accel_m_s2,
           "extra specific-force doubt for unmodelled accelerations", Range::atLeast(0));
+  v.field("gravity_accel_window_s", c.gravity_accel_window_s,
+          "window over which the robot's acceleration is differenced from its velocity and removed from the specific "
+          "force",
+          Range::between(0.01, 5));
   v.field("imu_rpy_robot_rad", c.imu_rpy_robot_rad, 3, "IMU orientation on the robot: roll, pitch, yaw (rad)");
   v.field("wheel_scale_sigma", c.wheel_scale_sigma, "initial doubt on the wheel speed scale (relative)",
           Range::positive());

@@ -24,6 +24,14 @@ struct State {
   Eigen::Vector3d ba = Eigen::Vector3d::Zero();
   Eigen::Vector3d c = Eigen::Vector3d::Zero();  // wheel calibration
   MatrixNd P = MatrixNd::Identity();
+  // The robot's own acceleration dv/dt (robot frame), differenced from the
+  // velocity estimate over gravity_accel_window_s; kept in the state so that
+  // re-filtering reproduces it.
+  Eigen::Vector3d dv_dt = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d dv_dt_covariance = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d v_at_window_start = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d P_v_at_window_start = Eigen::Matrix3d::Zero();
+  std::optional<hal::Time> window_start;
 };
 
 using Measurement = std::variant<WheelVelocity, hal::ImuSample, VoIncrement>;
@@ -254,8 +262,23 @@ struct Ekf::Impl {
     return kalmanUpdate<3>(s, residual, H, noise, config.gyro.gate_chi2);
   }
 
-  // Specific force in the robot frame: R^T (0, 0, g) + w x v (centripetal
-  // part of a constant body twist); used only when |f| is close to g.
+  // The velocity's own doubt at both ends enters dv/dt's covariance, so a
+  // start-up transient of the velocity estimate is not read as tilt.
+  void updateAccelerationEstimate(State& s) const {
+    if (s.window_start) {
+      const double dt = hal::toSeconds(s.t - *s.window_start);
+      if (dt < config.gravity_accel_window_s) return;
+      s.dv_dt = (s.v - s.v_at_window_start) / dt;
+      s.dv_dt_covariance = (s.P.block<3, 3>(kV, kV) + s.P_v_at_window_start) / (dt * dt);
+    }
+    s.window_start = s.t;
+    s.v_at_window_start = s.v;
+    s.P_v_at_window_start = s.P.block<3, 3>(kV, kV);
+  }
+
+  // Specific force in the robot frame: R^T (0, 0, g) + w x v + dv/dt (the
+  // robot's acceleration: starts and stops would otherwise read as tilt);
+  // used only when |f| is close to g.
   UpdateResult updateGravity(State& s, const hal::ImuSample& m) const {
     const Eigen::Vector3d f_robot = R_robot_imu * m.linear_acceleration_m_s2;
     const double excess = std::abs(f_robot.norm() - config.gravity_m_s2);
@@ -267,10 +290,11 @@ struct Ekf::Impl {
     H.block<3, 3>(0, kV) = skew(s.w);
     H.block<3, 3>(0, kW) = -skew(s.v);
     H.block<3, 3>(0, kBa).setIdentity();
-    const Eigen::Vector3d residual = f_robot - (g_robot + s.w.cross(s.v) + s.ba);
+    const Eigen::Vector3d residual = f_robot - (g_robot + s.w.cross(s.v) + s.dv_dt + s.ba);
     const double sigma2 = config.accel_noise_m_s2 * config.accel_noise_m_s2 +
                           config.gravity_unmodelled_accel_m_s2 * config.gravity_unmodelled_accel_m_s2;
-    return kalmanUpdate<3>(s, residual, H, Eigen::Matrix3d::Identity() * sigma2, config.gravity.gate_chi2);
+    return kalmanUpdate<3>(s, residual, H, Eigen::Matrix3d(Eigen::Matrix3d::Identity() * sigma2 + s.dv_dt_covariance),
+                           config.gravity.gate_chi2);
   }
 
   // Differential VO: Log(T_r1_r2) / dt is the mean body twist (v, w).
@@ -303,6 +327,7 @@ struct Ekf::Impl {
     if (const auto* w = std::get_if<WheelVelocity>(&m)) {
       reported = run(0, SensorId::wheel, [&] { return updateWheel(s, *w); });
     } else if (const auto* imu = std::get_if<hal::ImuSample>(&m)) {
+      updateAccelerationEstimate(s);
       UpdateResult gyro = run(0, SensorId::gyro, [&] { return updateGyro(s, *imu); });
       UpdateResult gravity = run(1, SensorId::gravity, [&] { return updateGravity(s, *imu); });
       reported = config.gyro.enabled ? gyro : gravity;

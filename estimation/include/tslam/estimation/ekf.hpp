@@ -22,7 +22,8 @@
 // Measurements (each counted, gated and timed out per sensor):
 //   wheel   -> v_robot, w_robot, wheel_calib      (kinematics.hpp)
 //   gyro    -> w_robot + b_gyro                   (IMU angular rate)
-//   gravity -> R_odom_robot roll/pitch, b_accel   (IMU specific force, |f| near g)
+//   gravity -> R_odom_robot roll/pitch, b_accel   (IMU specific force, |f| near g,
+//              minus the robot's acceleration differenced from v_robot)
 //   vo      -> v_robot, w_robot                   (differential: the relative
 //              pose between two frames, divided by their interval, is the
 //              mean body twist over it — robot_localization's "differential")
@@ -79,6 +80,9 @@ struct EkfConfig {
   double gravity_accel_tolerance_m_s2 = 0.5;
   // Extra specific-force doubt for unmodelled accelerations (m/s^2).
   double gravity_unmodelled_accel_m_s2 = 0.3;
+  // The robot's own acceleration, differenced from the velocity estimate
+  // over this window, is removed from the specific force (s).
+  double gravity_accel_window_s = 0.2;
   // Orientation of the IMU on the robot (roll, pitch, yaw in rad, applied
   // as R = Rz(yaw) Ry(pitch) Rx(roll)): R_robot_imu.
   std::vector<double> imu_rpy_robot_rad{0.0, 0.0, 0.0};
