@@ -20,6 +20,7 @@ tslam_add_module(app
     src/config_pipeline.cpp
     src/config_registration.cpp
     src/survey.cpp
+    src/sim_files.cpp
     src/scan_to_cloud.cpp
     src/config_sim.cpp
     src/config_estimation.cpp

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "tslam/app/config.hpp"
+#include "tslam/app/export/export_run.hpp"
 #include "tslam/app/survey.hpp"
 
 namespace tslam::app::cli {
@@ -35,6 +36,7 @@ struct RunArgs {
   std::string world;
   double duration_s = -1;
   bool quiet = false;
+  bool no_export = false;
 };
 
 Config configFor(const RunArgs& args) {
@@ -56,6 +58,18 @@ Config configFor(const RunArgs& args) {
   return config;
 }
 
+// The run's outputs are already on disk: an export failure is reported
+// (exit 1) but loses nothing; `tunnelslam export --run DIR` can redo it.
+void exportResults(const std::filesystem::path& run_dir) {
+  try {
+    std::cout << exports::formatExportResult(exports::exportRun(run_dir)) << "report in " << run_dir.string()
+              << "/report.html\n";
+  } catch (const exports::ExportError& e) {
+    throw CommandFailure(std::string("export after the run: ") + e.what() + " (the run's outputs are kept in " +
+                         run_dir.string() + ")");
+  }
+}
+
 }  // namespace
 
 void addRunCommand(CLI::App& app) {
@@ -71,6 +85,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
+  cmd->add_flag("--no-export", args->no_export,
+                "skip `tunnelslam export` (radiation map, plots, report.html) at the end");
   cmd->callback([args] {
     const Config config = configFor(*args);
     std::signal(SIGINT, onStopSignal);
@@ -80,7 +96,9 @@ void addRunCommand(CLI::App& app) {
     options.stop = &g_stop_requested;
     if (!args->quiet && isatty(STDERR_FILENO)) options.progress = printProgress;
     const SurveySummary summary = runSimulatedSurvey(config, options);
-    std::cout << formatSummary(summary) << "outputs in " << options.out_dir.string() << "/\n";
+    std::cout << formatSummary(summary);
+    if (!args->no_export) exportResults(options.out_dir);
+    std::cout << "outputs in " << options.out_dir.string() << "/\n";
   });
 }
 

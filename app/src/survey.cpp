@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "tslam/app/evaluation.hpp"
+#include "tslam/app/sim_files.hpp"
 #include "tslam/graph/g2o_io.hpp"
 #include "tslam/hal/sim/simulator.hpp"
 
@@ -47,10 +48,11 @@ TrajectoryError errorAgainst(const std::vector<Eigen::Vector3d>& truth, const st
 }
 
 // Keyframe positions of the three stages against the ground truth at their stamps.
-std::map<std::string, TrajectoryError> scoreAgainstTruth(const Pipeline& pipeline, const hal::sim::Simulator& sim) {
+std::map<std::string, TrajectoryError> scoreAgainstTruth(
+    const Pipeline& pipeline, const std::function<Eigen::Isometry3d(hal::Time)>& T_world_robot_true) {
   std::vector<Eigen::Vector3d> truth, ekf, sms, ggo;
   for (const auto& kf : pipeline.keyframes()) {
-    truth.push_back(sim.T_world_robot(kf.stamp).translation());
+    truth.push_back(T_world_robot_true(kf.stamp).translation());
     ekf.push_back(kf.T_world_robot_ekf.translation());
     sms.push_back(kf.T_world_robot_sms.translation());
     ggo.push_back(pipeline.graph().estimate(kf.id).translation());
@@ -147,22 +149,18 @@ PipelineSetup pipelineSetup(const Config& config) {
   return setup;
 }
 
-SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& options) {
+SurveySummary runSurvey(const Config& config, const SurveyInput& input, const SurveyOptions& options) {
+  if (input.source == nullptr) throw std::invalid_argument("runSurvey: no message source");
   std::filesystem::create_directories(options.out_dir);
   SurveySummary summary;
-  summary.source = "sim:" + config.sim.world;
-
-  auto source_start = Clock::now();
-  hal::sim::Simulator sim(config.sim);
-  summary.source_s += secondsSince(source_start);
+  summary.source = input.name;
 
   PipelineSetup setup = pipelineSetup(config);
-  setup.T_world_start = sim.T_world_robot(hal::Time{});
-  setup.doors = knownDoors(sim.world());
+  setup.T_world_start = input.T_world_start;
+  setup.doors = input.doors;
   setup.keyframe_folder = options.out_dir / "keyframes";
   Pipeline pipeline(std::move(setup));
 
-  const double end_s = hal::toSeconds(sim.endTime());
   std::optional<hal::Time> first, last;
   double next_progress = 0.0;
   for (;;) {
@@ -170,8 +168,8 @@ SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& opti
       summary.stopped_early = true;
       break;
     }
-    source_start = Clock::now();
-    auto message = sim.next();
+    const auto source_start = Clock::now();
+    auto message = input.source->next();
     summary.source_s += secondsSince(source_start);
     if (!message) break;
     const hal::Time stamp = hal::stampOf(*message);
@@ -180,9 +178,10 @@ SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& opti
     const auto start = Clock::now();
     pipeline.process(*message);
     summary.processing_s += secondsSince(start);
-    if (options.progress && end_s > 0 && hal::toSeconds(stamp) >= next_progress) {
-      options.progress(hal::toSeconds(stamp) / end_s);
-      next_progress += end_s / 200;
+    const double elapsed_s = hal::toSeconds(stamp - *first);
+    if (options.progress && input.expected_duration_s > 0 && elapsed_s >= next_progress) {
+      options.progress(std::min(1.0, elapsed_s / input.expected_duration_s));
+      next_progress += input.expected_duration_s / 200;
     }
   }
   const auto finish_start = Clock::now();
@@ -201,9 +200,28 @@ SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& opti
   summary.pipeline = pipeline.stats();
   summary.timing = pipeline.timing();
   summary.realtime_factor = summary.processing_s > 0 ? summary.duration_s / summary.processing_s : 0.0;
-  summary.error = scoreAgainstTruth(pipeline, sim);
+  if (input.ground_truth) summary.error = scoreAgainstTruth(pipeline, input.ground_truth);
+  summary.health = input.source->health();
   summary.peak_rss_mib = peakRssMiB();
   writeSummary(options.out_dir / "summary.json", summary);
+  return summary;
+}
+
+SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& options) {
+  const auto source_start = Clock::now();
+  hal::sim::Simulator sim(config.sim);
+  const double setup_s = secondsSince(source_start);
+  writeSimulatorFiles(sim, options.out_dir / "sim");
+
+  SurveyInput input;
+  input.name = "sim:" + config.sim.world;
+  input.source = &sim;
+  input.T_world_start = sim.T_world_robot(hal::Time{});
+  input.doors = knownDoors(sim.world());
+  input.expected_duration_s = hal::toSeconds(sim.endTime());
+  input.ground_truth = [&sim](hal::Time t) { return sim.T_world_robot(t); };
+  SurveySummary summary = runSurvey(config, input, options);
+  summary.source_s += setup_s;
   return summary;
 }
 
@@ -234,6 +252,9 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
   j["realtime_factor"] = s.realtime_factor;
   j["peak_rss_mib"] = s.peak_rss_mib;
   j["stopped_early"] = s.stopped_early;
+  j["health"] = nlohmann::json::object();
+  for (const auto& h : s.health)
+    j["health"][h.stream] = {{"state", hal::toString(h.health.state)}, {"reason", h.health.reason}};
   const auto& t = s.timing;
   j["stage_ms"] = {{"ekf", t.ekf_ms},
                    {"deskew", t.deskew_ms},
@@ -270,6 +291,9 @@ std::string formatSummary(const SurveySummary& s) {
     << t.sms_ms << ", neighbours " << t.neighbours_ms << ", doors " << t.doors_ms << ", optimise " << t.optimise_ms
     << ", store " << t.store_ms << "\n";
   o << "  peak memory     " << s.peak_rss_mib << " MiB\n";
+  for (const auto& h : s.health)
+    if (h.health.state != hal::HealthState::ok)
+      o << "  health          " << h.stream << " " << hal::toString(h.health.state) << ": " << h.health.reason << "\n";
   if (s.error) {
     o << std::setprecision(3);
     for (const char* stage : {"ekf", "sms", "ggo"}) {

@@ -46,6 +46,10 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
   for (const char* file : {"trajectory_ekf.tum", "trajectory_sms.tum", "trajectory_ggo.tum", "graph.g2o",
                            "summary.json", "keyframes.csv", "radiation_readings.csv", "config.yaml"})
     CHECK(std::filesystem::exists(dir / file));
+  // The simulator's truth is kept in the run folder (what `export` compares against).
+  for (const char* file : {"groundtruth.tum", "landmarks.yaml", "monitors.csv", "monitors_truth.csv", "world.yaml"})
+    CHECK(std::filesystem::exists(dir / "sim" / file));
+  CHECK(eval::readTumTrajectory(dir / "sim" / "groundtruth.tum").size() > 100);
   const auto ggo = eval::readTumTrajectory(dir / "trajectory_ggo.tum");
   CHECK(ggo.size() == s.keyframes);
   // The effective configuration written with the run reads back.

@@ -9,9 +9,11 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tslam/app/config.hpp"
 #include "tslam/app/pipeline.hpp"
+#include "tslam/hal/source.hpp"
 
 namespace tslam::app {
 
@@ -36,7 +38,8 @@ struct SurveySummary {
   double source_s = 0.0;         // time spent producing the messages (simulation, reading)
   double realtime_factor = 0.0;  // duration_s / processing_s
   double peak_rss_mib = 0.0;
-  bool stopped_early = false;  // interrupted (Ctrl-C / SIGTERM); the outputs hold what was computed
+  bool stopped_early = false;             // interrupted (Ctrl-C / SIGTERM); the outputs hold what was computed
+  std::vector<hal::StreamHealth> health;  // each stream's state at the end
   std::optional<std::map<std::string, TrajectoryError>> error;  // ekf / sms / ggo, when ground truth exists
 };
 
@@ -48,9 +51,25 @@ struct SurveyOptions {
   std::function<void(double)> progress;
 };
 
-// Runs the pipeline on the simulator configured in config.sim and writes
-// every output (and the simulator's ground-truth files under sim/) to
-// options.out_dir.
+// What a survey runs on besides the configuration: the merged sensor
+// streams and what is known of the site.
+struct SurveyInput {
+  std::string name;  // "sim:ring", a log file, ... (summary.json's `source`)
+  hal::MessageSource* source = nullptr;
+  Eigen::Isometry3d T_world_start = Eigen::Isometry3d::Identity();  // the charging station
+  std::vector<KnownDoor> doors;
+  double expected_duration_s = 0.0;  // for the progress bar; 0: unknown
+  // T_world_robot at a time, when ground truth exists (the simulator); scores the run.
+  std::function<Eigen::Isometry3d(hal::Time)> ground_truth;
+};
+
+// Runs the pipeline over input.source until it is exhausted (or
+// options.stop), writes every output to options.out_dir and returns the
+// summary (also written as summary.json).
+SurveySummary runSurvey(const Config& config, const SurveyInput& input, const SurveyOptions& options);
+
+// runSurvey on the simulator configured in config.sim; its ground-truth
+// files are kept under <out>/sim/ so the run folder is self-contained.
 SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& options);
 
 // Writes summary.json.
