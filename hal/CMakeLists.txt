@@ -30,6 +30,12 @@ target_sources(tslam_hal PRIVATE
 target_link_libraries(tslam_hal PRIVATE PkgConfig::ZSTD PkgConfig::LZ4 nlohmann_json::nlohmann_json)
 
 # Real device backends (can/, lidar/, serial/, gpio/, usb/, camera/).
+target_sources(tslam_hal PRIVATE
+  src/devices/unique_fd.cpp
+  src/devices/serial_port.cpp
+  src/devices/slcan.cpp
+  src/devices/socketcan.cpp
+  src/devices/can_encoders.cpp)
 
 # CARMEN log replay (carmen/)
 target_sources(tslam_hal PRIVATE

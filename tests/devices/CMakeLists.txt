@@ -1,0 +1,5 @@
+tslam_add_test_suite(tslam_devices_tests
+  SOURCES
+    pty_pair.cpp
+    test_slcan_encoders.cpp
+  DEPENDS tslam::hal)
