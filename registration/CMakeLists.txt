@@ -1,9 +1,13 @@
 tslam_add_module(registration
   SOURCES
     src/cloud_io.cpp
+    src/feature_matching.cpp
+    src/feature_registration.cpp
+    src/fpfh.cpp
     src/filters.cpp
     src/icp.cpp
     src/io_common.cpp
+    src/iss_keypoints.cpp
     src/kdtree.cpp
     src/kitti_io.cpp
     src/pcd_io.cpp

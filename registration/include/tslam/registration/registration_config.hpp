@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "tslam/registration/feature_registration.hpp"
 #include "tslam/registration/filters.hpp"
 #include "tslam/registration/icp.hpp"
 #include "tslam/registration/prepared_cloud.hpp"
@@ -11,10 +12,13 @@
 namespace tslam::registration {
 
 struct RegistrationConfig {
-  std::string method = "icp";  // "icp" (the feature-based method adds its own name)
+  // "icp", or "feature": ISS + FPFH + RANSAC, then ICP (ignores the guess;
+  // for when the guess is poor)
+  std::string method = "icp";
   SamplingConfig sampling;
   NormalConfig normals;
   IcpConfig icp;
+  FeatureConfig features;  // used by "feature" (its refinement uses `icp`)
 };
 
 // The method named by config.method; throws std::invalid_argument for an
