@@ -35,7 +35,8 @@ target_sources(tslam_hal PRIVATE
   src/devices/serial_port.cpp
   src/devices/slcan.cpp
   src/devices/socketcan.cpp
-  src/devices/can_encoders.cpp)
+  src/devices/can_encoders.cpp
+  src/devices/vlp16_udp.cpp)
 
 # CARMEN log replay (carmen/)
 target_sources(tslam_hal PRIVATE

@@ -2,4 +2,5 @@ tslam_add_test_suite(tslam_devices_tests
   SOURCES
     pty_pair.cpp
     test_slcan_encoders.cpp
+    test_vlp16_udp.cpp
   DEPENDS tslam::hal)
