@@ -26,7 +26,10 @@ target_sources(tslam_hal PRIVATE
   src/log/message_codec.cpp
   src/log/recorder.cpp
   src/log/recover.cpp
-  src/log/replay_source.cpp)
+  src/log/replay_source.cpp
+  src/log/log_info.cpp
+  src/log/log_export.cpp
+  src/log/log_config.cpp)
 target_link_libraries(tslam_hal PRIVATE PkgConfig::ZSTD PkgConfig::LZ4 nlohmann_json::nlohmann_json)
 
 # Real device backends (can/, lidar/, serial/, gpio/, usb/, camera/).

@@ -4,6 +4,7 @@ tslam_add_test_suite(tslam_log_tests
     test_recover.cpp
     test_recorder.cpp
     test_mcap_js.cpp
+    test_replay_sim.cpp
   DEPENDS tslam::hal nlohmann_json::nlohmann_json)
 # The independent reader check installs @mcap/core and @mcap/support here.
 target_compile_definitions(tslam_log_tests PRIVATE

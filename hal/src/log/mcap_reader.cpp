@@ -125,6 +125,27 @@ std::vector<Message> McapReader::readChunk(const ChunkIndex& chunk) const {
   return detail::unpackChunk(detail::readChunkBody(body), where);
 }
 
+McapReader::MessageIndexes McapReader::readMessageIndexes(const ChunkIndex& chunk) const {
+  const auto bytes = file_->bytes();
+  MessageIndexes indexes;
+  for (const auto& [channel_id, offset] : chunk.message_index_offsets) {
+    const std::string where = path_.string() + ": message index at offset " + std::to_string(offset);
+    if (offset > bytes.size()) throw LogError(where + " lies outside the file");
+    ByteReader record(bytes.subspan(offset), where);
+    if (record.get<std::uint8_t>() != static_cast<std::uint8_t>(Opcode::message_index))
+      record.fail("not a Message Index record");
+    ByteReader body(record.bytes(record.get<std::uint64_t>()), where);
+    if (body.get<std::uint16_t>() != channel_id) body.fail("channel id differs from the chunk index");
+    ByteReader entries(body.bytes(body.get<std::uint32_t>()), where);
+    auto& list = indexes[channel_id];
+    while (entries.remaining() > 0) {
+      const auto log_time = entries.get<std::uint64_t>();
+      list.emplace_back(log_time, entries.get<std::uint64_t>());
+    }
+  }
+  return indexes;
+}
+
 MessageCursor::MessageCursor(const McapReader& reader, std::set<std::uint16_t> channel_ids)
     : reader_(reader), channel_ids_(std::move(channel_ids)), chunks_(reader.chunkIndexes()) {
   std::stable_sort(chunks_.begin(), chunks_.end(), [](const ChunkIndex& a, const ChunkIndex& b) {

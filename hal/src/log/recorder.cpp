@@ -65,6 +65,11 @@ bool Recorder::record(SensorMessage message) {
   return enqueue(channel, stamp, std::move(message), bytes);
 }
 
+void Recorder::addMetadata(Metadata metadata) {
+  std::lock_guard lock(mutex_);
+  metadata_.push_back(std::move(metadata));
+}
+
 bool Recorder::record(ChannelHandle channel, Time stamp, std::string json) {
   const std::size_t bytes = json.size() + sizeof(Item);
   return enqueue(channel, stamp, std::move(json), bytes);
@@ -74,8 +79,13 @@ bool Recorder::enqueue(ChannelHandle channel, Time stamp, std::variant<SensorMes
                        std::size_t bytes) {
   std::unique_lock lock(mutex_);
   if (channel >= specs_.size()) return false;
+  const auto full_now = [&] {
+    return queue_.size() >= config_.queue_max_messages || queued_bytes_ + bytes > config_.queue_max_bytes;
+  };
+  if (config_.wait_when_full)
+    room_.wait(lock, [&] { return !full_now() || queue_.empty() || closing_ || stats_.stopped; });
   const std::uint32_t sequence = next_sequence_[channel]++;  // a drop leaves a gap in the file
-  const bool full = queue_.size() >= config_.queue_max_messages || queued_bytes_ + bytes > config_.queue_max_bytes;
+  const bool full = full_now() && !(config_.wait_when_full && queue_.empty());
   if (full || closing_ || stats_.stopped || toNanoseconds(stamp) < 0) {
     ++stats_.channels[channel].dropped;
     ++stats_.dropped;
@@ -104,6 +114,7 @@ void Recorder::run() {
       queued_bytes_ = 0;
       closing = closing_;
     }
+    room_.notify_all();
     for (const Item& item : batch) writeItem(item);
     batch.clear();
     if (Clock::now() >= next_sync) {
@@ -137,6 +148,7 @@ void Recorder::writeItem(const Item& item) {
   }
   try {
     rotateIfDue(item.stamp_ns);
+    writePendingMetadata();
     if (item.channel >= file_channel_ids_.size()) file_channel_ids_.resize(item.channel + 1, 0);
     if (file_channel_ids_[item.channel] == 0) {
       ChannelSpec spec;
@@ -179,6 +191,16 @@ void Recorder::rotateIfDue(std::uint64_t stamp_ns) {
   openFile();
 }
 
+void Recorder::writePendingMetadata() {
+  std::vector<Metadata> pending;
+  {
+    std::lock_guard lock(mutex_);
+    pending.assign(metadata_.begin() + static_cast<std::ptrdiff_t>(file_metadata_written_), metadata_.end());
+    file_metadata_written_ = metadata_.size();
+  }
+  for (const Metadata& m : pending) writer_->addMetadata(m);
+}
+
 void Recorder::openFile() {
   std::size_t index = 0;
   {
@@ -193,6 +215,7 @@ void Recorder::openFile() {
   writer_ = std::make_unique<McapWriter>(path, options);
   file_channel_ids_.clear();
   file_has_messages_ = false;
+  file_metadata_written_ = 0;
   std::lock_guard lock(mutex_);
   stats_.files.push_back(path);
 }
@@ -208,6 +231,7 @@ void Recorder::closeFile() {
     if (stats_.stopped) counters.entries["stop_reason"] = stats_.stop_reason;
   }
   try {
+    writePendingMetadata();
     writer_->addMetadata(counters);
     writer_->close();
   } catch (const LogError& e) {
@@ -251,6 +275,7 @@ void Recorder::close() {
     closing_ = true;
   }
   wake_.notify_one();
+  room_.notify_all();
   if (thread_.joinable()) thread_.join();
   closeFile();
 }

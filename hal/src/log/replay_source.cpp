@@ -25,10 +25,51 @@ ReplaySource::ReplaySource(const std::filesystem::path& path, ReplayConfig confi
     Health& h = health_[reader_.channels().at(id).topic.substr(1)];
     h.state = HealthState::ok;
   }
+  const auto has = [&](std::size_t kind) {
+    for (const auto& [id, k] : kind_of_channel_)
+      if (k == kind) return true;
+    return false;
+  };
+  const std::size_t scan = SensorMessage(LidarScan{}).index(), packet = SensorMessage(LidarPacket{}).index();
+  assemble_ = config_.packets_to_scans && has(packet) && !has(scan);
 }
 
 std::optional<SensorMessage> ReplaySource::next() {
-  while (!ended_) {
+  for (;;) {
+    if (!held_.empty() && (ended_ || releasable())) {
+      SensorMessage message = std::move(held_.front());
+      held_.pop_front();
+      pace(stampOf(message));
+      return message;
+    }
+    if (ended_) return std::nullopt;
+    std::optional<SensorMessage> message = readDecoded();
+    if (!message) continue;  // ended_ is now set
+    const auto* packet = std::get_if<LidarPacket>(&*message);
+    if (!assemble_ || !packet) {
+      hold(std::move(*message));
+    } else if (std::optional<LidarScan> scan = assembler_.add(*packet)) {
+      hold(std::move(*scan));
+    }
+  }
+}
+
+// The front can go once no scan still being assembled is stamped before it.
+bool ReplaySource::releasable() const {
+  const std::optional<Time> pending = assemble_ ? assembler_.pendingStamp() : std::nullopt;
+  return !pending || stampOf(held_.front()) <= *pending;
+}
+
+// Keeps held_ in stamp order; a scan goes after messages stamped at or before it.
+void ReplaySource::hold(SensorMessage message) {
+  const Time t = stampOf(message);
+  auto it = held_.end();
+  while (it != held_.begin() && stampOf(*std::prev(it)) > t) --it;
+  held_.insert(it, std::move(message));
+}
+
+std::optional<SensorMessage> ReplaySource::readDecoded() {
+  for (;;) {
     std::optional<Message> m = cursor_.next();
     if (!m) break;
     const std::size_t kind = kind_of_channel_.at(m->channel_id);
@@ -40,7 +81,6 @@ std::optional<SensorMessage> ReplaySource::next() {
           kind, m->data, stamp, reader_.path().string() + ": " + topic + " #" + std::to_string(m->sequence));
       ++h.messages;
       h.last_data = stamp;
-      pace(stamp);
       return message;
     } catch (const LogError&) {
       ++h.garbage;  // undecodable: counted and skipped, as a live backend does with garbage
@@ -51,6 +91,7 @@ std::optional<SensorMessage> ReplaySource::next() {
     h.state = HealthState::disconnected;
     h.reason = "end of log";
   }
+  if (assemble_) health_["lidar_packets"].garbage += assembler_.decodeErrors();
   return std::nullopt;
 }
 

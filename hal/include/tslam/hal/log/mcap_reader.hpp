@@ -46,6 +46,12 @@ class McapReader {
   // The messages of one chunk in file order; throws LogError (naming the
   // chunk's offset) if it is corrupt.
   std::vector<Message> readChunk(const ChunkIndex& chunk) const;
+  // Per channel, (log_time, offset in the chunk's uncompressed records) of
+  // each of a chunk's messages, from its Message Index records: no
+  // decompression. Empty if the chunk has none; throws LogError if they are
+  // malformed.
+  using MessageIndexes = std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>>;
+  MessageIndexes readMessageIndexes(const ChunkIndex& chunk) const;
 
  private:
   void readSummary(std::uint64_t summary_start, std::uint64_t summary_end);

@@ -32,6 +32,9 @@ struct RecorderConfig {
   double rotate_size_mb = 0.0;       // start a new file past this size; 0: never
   double rotate_duration_s = 0.0;    // ... or past this span of message time; 0: never
   double min_free_space_mb = 512.0;  // stop recording (cleanly) below this much free disk
+  // An offline producer (the simulator, a replay) that must not lose a
+  // message waits for room in the queue instead; sensor threads never do.
+  bool wait_when_full = false;
 };
 
 struct ChannelCounters {
@@ -67,6 +70,9 @@ class Recorder {
   // Never waits for the disk. False: the message was dropped (and counted).
   bool record(SensorMessage message);
   bool record(ChannelHandle channel, Time stamp, std::string json);
+  // A metadata record (what is known of the site, the run) written into
+  // every file of the recording, near its start; thread-safe.
+  void addMetadata(Metadata metadata);
 
   // Writes what is queued, then the summary; idempotent. Throws nothing:
   // problems end up in stats().stop_reason.
@@ -89,17 +95,20 @@ class Recorder {
   void stop(const std::string& reason);
   void checkFreeSpace();
   void rotateIfDue(std::uint64_t stamp_ns);
+  void writePendingMetadata();
 
   std::filesystem::path base_path_;
   RecorderConfig config_;
 
   mutable std::mutex mutex_;  // guards everything below up to the writer-thread section
   std::condition_variable wake_;
+  std::condition_variable room_;  // the writer emptied the queue (wait_when_full)
   std::deque<Item> queue_;
   std::size_t queued_bytes_ = 0;
   bool closing_ = false;
   std::vector<ChannelSpec> specs_;
   std::vector<std::uint32_t> next_sequence_;
+  std::vector<Metadata> metadata_;
   RecorderStats stats_;
 
   // Writer thread only.
@@ -107,6 +116,7 @@ class Recorder {
   std::vector<std::uint16_t> file_channel_ids_;  // by handle; 0: not yet in this file
   std::uint64_t file_first_stamp_ns_ = 0;
   bool file_has_messages_ = false;
+  std::size_t file_metadata_written_ = 0;  // of metadata_
   std::uint64_t closed_files_bytes_ = 0;
   std::thread thread_;
 };
