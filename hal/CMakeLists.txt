@@ -39,7 +39,8 @@ target_sources(tslam_hal PRIVATE
   src/devices/slcan.cpp
   src/devices/socketcan.cpp
   src/devices/can_encoders.cpp
-  src/devices/vlp16_udp.cpp)
+  src/devices/vlp16_udp.cpp
+  src/devices/xsens_imu.cpp)
 
 # CARMEN log replay (carmen/)
 target_sources(tslam_hal PRIVATE

@@ -3,4 +3,5 @@ tslam_add_test_suite(tslam_devices_tests
     pty_pair.cpp
     test_slcan_encoders.cpp
     test_vlp16_udp.cpp
+    test_xsens_imu.cpp
   DEPENDS tslam::hal)
