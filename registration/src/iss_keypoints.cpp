@@ -27,7 +27,8 @@ float saliency(const KdTree& tree, std::size_t i, const IssConfig& config, std::
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
   eig.computeDirect(cov / static_cast<double>(neighbours.size()), Eigen::EigenvaluesOnly);
   const double l2 = eig.eigenvalues()[0], l1 = eig.eigenvalues()[1], l0 = eig.eigenvalues()[2];
-  if (!(l2 > 0.0) || l1 / l0 >= config.gamma_21 || l2 / l1 >= config.gamma_32) return 0.0f;
+  if (!(l2 > 0.0) || l1 / l0 >= config.gamma_21 || l2 / l1 >= config.gamma_32 || l2 / l0 < config.min_l2_ratio)
+    return 0.0f;
   return static_cast<float>(l2);
 }
 

@@ -52,7 +52,11 @@ struct FeatureConfig {
   IssConfig iss;
   FpfhConfig fpfh;
   PersistenceConfig persistence;
-  bool mutual = true;  // keep only mutual nearest neighbours
+  // Keep only mutual nearest neighbours. Off by default: in a scene of
+  // similar corners (the test yard) it kept a quarter of the matches and too
+  // few inliers; the graph-guided RANSAC copes with the extra outliers
+  // (docs/benchmarks.md, Feature registration).
+  bool mutual = false;
   RansacConfig ransac;
   // Reliability gates (see the header comment).
   int min_inliers = 10;

@@ -15,6 +15,9 @@ struct IssConfig {
   double non_max_radius_m = 0.5;  // a key point's saliency is the largest within this radius
   double gamma_21 = 0.975;        // keep a point only if l1 / l0 < gamma_21 (l0 >= l1 >= l2)...
   double gamma_32 = 0.975;        // ...and l2 / l1 < gamma_32
+  // ...and l2 / l0 >= min_l2_ratio: on a plane and along its border l2 is
+  // sensor noise (about 0.01 of l0 for 2 cm noise at 0.5 m), not shape.
+  double min_l2_ratio = 0.03;
   int min_neighbours = 6;         // fewer neighbours in the salient radius: not a key point
   std::size_t max_keypoints = 0;  // keep only the most salient ones; 0 keeps all
   int threads = 1;                // worker threads; the result does not depend on it
