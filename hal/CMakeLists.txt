@@ -40,7 +40,13 @@ target_sources(tslam_hal PRIVATE
   src/devices/socketcan.cpp
   src/devices/can_encoders.cpp
   src/devices/vlp16_udp.cpp
-  src/devices/xsens_imu.cpp)
+  src/devices/xsens_imu.cpp
+  src/devices/gpio.cpp
+  src/devices/gpiod_chip.cpp)
+if(TSLAM_HAVE_LIBGPIOD)
+  target_link_libraries(tslam_hal PRIVATE PkgConfig::LIBGPIOD)
+  set_property(SOURCE src/devices/gpiod_chip.cpp APPEND PROPERTY COMPILE_DEFINITIONS TSLAM_HAVE_LIBGPIOD=1)
+endif()
 
 # CARMEN log replay (carmen/)
 target_sources(tslam_hal PRIVATE

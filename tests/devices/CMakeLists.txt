@@ -4,4 +4,5 @@ tslam_add_test_suite(tslam_devices_tests
     test_slcan_encoders.cpp
     test_vlp16_udp.cpp
     test_xsens_imu.cpp
+    test_gpio.cpp
   DEPENDS tslam::hal)
