@@ -42,7 +42,13 @@ target_sources(tslam_hal PRIVATE
   src/devices/vlp16_udp.cpp
   src/devices/xsens_imu.cpp
   src/devices/gpio.cpp
-  src/devices/gpiod_chip.cpp)
+  src/devices/gpiod_chip.cpp
+  src/devices/usb_monitor.cpp
+  src/devices/libusb_enumerator.cpp)
+if(TSLAM_HAVE_LIBUSB)
+  target_link_libraries(tslam_hal PRIVATE PkgConfig::LIBUSB)
+  set_property(SOURCE src/devices/libusb_enumerator.cpp APPEND PROPERTY COMPILE_DEFINITIONS TSLAM_HAVE_LIBUSB=1)
+endif()
 if(TSLAM_HAVE_LIBGPIOD)
   target_link_libraries(tslam_hal PRIVATE PkgConfig::LIBGPIOD)
   set_property(SOURCE src/devices/gpiod_chip.cpp APPEND PROPERTY COMPILE_DEFINITIONS TSLAM_HAVE_LIBGPIOD=1)

@@ -5,4 +5,5 @@ tslam_add_test_suite(tslam_devices_tests
     test_vlp16_udp.cpp
     test_xsens_imu.cpp
     test_gpio.cpp
+    test_usb_monitor.cpp
   DEPENDS tslam::hal)
