@@ -74,13 +74,65 @@ void describe(ConfigVisitor& v, r::IcpConfig& c) {
   v.field("threads", c.threads, "worker threads (the result does not depend on it)", Range::atLeast(1));
 }
 
+void describe(ConfigVisitor& v, r::IssConfig& c) {
+  v.field("salient_radius_m", c.salient_radius_m, "key point covariance over the neighbours within this radius",
+          Range::positive());
+  v.field("non_max_radius_m", c.non_max_radius_m, "a key point is the most salient within this radius",
+          Range::positive());
+  v.field("gamma_21", c.gamma_21, "keep a point if l1 / l0 is below this", Range::between(0, 1));
+  v.field("gamma_32", c.gamma_32, "...and l2 / l1 below this", Range::between(0, 1));
+  v.field("min_neighbours", c.min_neighbours, "fewer neighbours: not a key point", Range::atLeast(3));
+  v.field("max_keypoints", c.max_keypoints, "keep only this many most salient key points; 0 keeps all");
+  v.field("threads", c.threads, "worker threads (the result does not depend on it)", Range::atLeast(1));
+}
+
+void describe(ConfigVisitor& v, r::FpfhConfig& c, r::PersistenceConfig& p) {
+  v.field("radius_m", c.radius_m, "FPFH support radius", Range::positive());
+  v.field("min_neighbours", c.min_neighbours, "fewer neighbours with normals: no descriptor", Range::atLeast(1));
+  v.field("threads", c.threads, "worker threads (the result does not depend on it)", Range::atLeast(1));
+  v.field("persistence", p.enabled, "keep only descriptors distinctive at two consecutive scales");
+  v.field("persistence_scales", p.scales, 0, "support radii as multiples of radius_m, ascending, containing 1");
+  v.field("persistence_beta", p.beta, "distinctive: L1 distance to the mean above mean + beta * stddev",
+          Range::between(-3, 3));
+}
+
+void describe(ConfigVisitor& v, r::RansacConfig& c) {
+  v.field("iterations", c.iterations, "hypotheses drawn", Range::atLeast(1));
+  v.field("inlier_distance_m", c.inlier_distance_m, "a correspondence this close to the hypothesis is an inlier",
+          Range::positive());
+  v.field("edge_tolerance_m", c.edge_tolerance_m, "edge lengths agreeing within this are consistent",
+          Range::positive());
+  v.field("min_edge_m", c.min_edge_m, "sample points closer than this are not drawn together", Range::atLeast(0));
+  v.field("distinct_translation_m", c.distinct_translation_m,
+          "a hypothesis this far from the best is a runner-up (an alias)", Range::positive());
+  v.field("distinct_rotation_deg", c.distinct_rotation_deg, "...or this far in rotation", Range::positive());
+  v.field("seed", c.seed, "seed of the sampling (same seed, same result)");
+}
+
+void describe(ConfigVisitor& v, r::FeatureConfig& c) {
+  v.section("iss", "ISS key points", [&] { describe(v, c.iss); });
+  v.section("fpfh", "FPFH descriptors and their persistence over scales", [&] { describe(v, c.fpfh, c.persistence); });
+  v.field("mutual", c.mutual, "keep only mutual nearest neighbours in descriptor space");
+  v.section("ransac", "graph-guided RANSAC over the correspondences", [&] { describe(v, c.ransac); });
+  v.field("min_inliers", c.min_inliers, "fewer inliers: no reliable match", Range::atLeast(3));
+  v.field("min_inlier_ratio", c.min_inlier_ratio, "inliers / correspondences below this: no reliable match",
+          Range::between(0, 1));
+  v.field("min_confidence", c.min_confidence,
+          "1 - runner-up inliers / inliers below this (ambiguous, aliased): no reliable match", Range::between(0, 1));
+  v.field("min_refined_fitness", c.min_refined_fitness, "ICP refinement fitness below this: no reliable match",
+          Range::between(0, 1));
+  v.field("refine", c.refine, "refine the feature match with ICP");
+}
+
 }  // namespace
 
 void describe(ConfigVisitor& v, r::RegistrationConfig& c) {
-  v.choice("method", c.method, {"icp"}, "registration method");
+  v.choice("method", c.method, {"icp", "feature"},
+           "registration method: icp, or feature (ISS + FPFH + RANSAC, then icp; ignores the initial guess)");
   v.section("sampling", "range filter, floor removal, uniform then random sampling", [&] { describe(v, c.sampling); });
   v.section("normals", "normals and planarity by PCA over neighbours", [&] { describe(v, c.normals); });
   v.section("icp", "point-to-plane ICP", [&] { describe(v, c.icp); });
+  v.section("features", "descriptor-based registration (method feature)", [&] { describe(v, c.features); });
 }
 
 }  // namespace tslam::app
