@@ -11,6 +11,7 @@ configure_file(src/build_info.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/build
 tslam_add_module(app
   SOURCES
     src/config.cpp
+    src/config_backends.cpp
     src/config_yaml.cpp
     src/door_anchoring.cpp
     src/door_detector.cpp

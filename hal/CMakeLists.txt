@@ -44,7 +44,11 @@ target_sources(tslam_hal PRIVATE
   src/devices/gpio.cpp
   src/devices/gpiod_chip.cpp
   src/devices/usb_monitor.cpp
-  src/devices/libusb_enumerator.cpp)
+  src/devices/libusb_enumerator.cpp
+  src/devices/tum_rgbd.cpp
+  src/devices/device_source.cpp
+  src/devices/backends.cpp)
+target_link_libraries(tslam_hal PRIVATE tslam::opencv)
 if(TSLAM_HAVE_LIBUSB)
   target_link_libraries(tslam_hal PRIVATE PkgConfig::LIBUSB)
   set_property(SOURCE src/devices/libusb_enumerator.cpp APPEND PROPERTY COMPILE_DEFINITIONS TSLAM_HAVE_LIBUSB=1)

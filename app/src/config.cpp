@@ -12,15 +12,6 @@ void describe(ConfigVisitor& v, RunConfig& c) {
   v.field("seed", c.seed, "seed of every random choice (simulator, sampling): same seed, same result");
 }
 
-void describe(ConfigVisitor& v, BackendsConfig& c) {
-  const std::vector<std::string> sim_only{"sim"};
-  v.choice("encoders", c.encoders, sim_only, "wheel encoder backend");
-  v.choice("imu", c.imu, sim_only, "IMU backend");
-  v.choice("lidar", c.lidar, sim_only, "3D LIDAR backend");
-  v.choice("camera", c.camera, sim_only, "RGB-D camera backend");
-  v.choice("radiation", c.radiation, sim_only, "radiation probe backend");
-}
-
 }  // namespace
 
 void describe(ConfigVisitor& v, Config& c) {

@@ -6,4 +6,6 @@ tslam_add_test_suite(tslam_devices_tests
     test_xsens_imu.cpp
     test_gpio.cpp
     test_usb_monitor.cpp
-  DEPENDS tslam::hal)
+    test_tum_rgbd.cpp
+    test_device_source.cpp
+  DEPENDS tslam::hal tslam::opencv)

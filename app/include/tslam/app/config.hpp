@@ -9,19 +9,14 @@
 #include "tslam/app/pipeline_config.hpp"
 #include "tslam/estimation/odometry.hpp"
 #include "tslam/graph/graph_config.hpp"
+#include "tslam/hal/devices/backends.hpp"
 #include "tslam/hal/sim/sim_config.hpp"
 #include "tslam/registration/registration_config.hpp"
 
 namespace tslam::app {
 
-// Which backend serves each device, by name ("sim", "replay", a real driver).
-struct BackendsConfig {
-  std::string encoders = "sim";
-  std::string imu = "sim";
-  std::string lidar = "sim";
-  std::string camera = "sim";
-  std::string radiation = "sim";
-};
+// Which backend serves each device, by name ("sim" or a real driver), and the drivers' settings.
+using BackendsConfig = hal::devices::BackendsConfig;
 
 struct RunConfig {
   std::string out_dir = "tunnelslam-run";
@@ -44,6 +39,7 @@ void describe(ConfigVisitor& v, estimation::EstimationConfig& config);  // app/s
 void describe(ConfigVisitor& v, PipelineConfig& config);  // app/src/config_pipeline.cpp
 void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/src/config_registration.cpp
 void describe(ConfigVisitor& v, graph::GraphConfig& config);  // app/src/config_graph.cpp
+void describe(ConfigVisitor& v, BackendsConfig& config);  // app/src/config_backends.cpp
 void describe(ConfigVisitor& v, Config& config);
 
 // Parses YAML text; `source` names it in error messages (usually the path).

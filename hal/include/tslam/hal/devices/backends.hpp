@@ -1,0 +1,80 @@
+#pragma once
+// Which backend serves each sensor stream, by name, and the settings of the
+// real-device backends: the `backends` section of the configuration
+// (plain fields; app/ maps them to YAML). "sim" streams come from the
+// simulator; every other name is a live device merged by a DeviceSource.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tslam/hal/devices/device_source.hpp"
+
+namespace tslam::hal::devices {
+
+struct CanBackendConfig {
+  std::string slcan_port = "/dev/ttyACM0";  // serial-line CAN adapter (backend 'slcan')
+  int slcan_baud = 115200;
+  int bitrate = 500000;                      // CAN bit rate
+  std::string socketcan_interface = "can0";  // backend 'socketcan'
+  std::vector<double> node_ids{1, 2, 3, 4};  // CANopen node of each wheel, in wheel order
+  double stale_timeout_s = 0.2;
+  double cycle_window_s = 0.005;  // the frames of one drive cycle arrive within this
+};
+
+struct ImuSerialBackendConfig {
+  std::string port = "/dev/ttyUSB0";  // backend 'xsens'
+  int baud = 115200;
+  double stale_timeout_s = 0.1;
+};
+
+struct Vlp16BackendConfig {
+  std::string bind_address = "0.0.0.0";  // backend 'vlp16'
+  int port = 2368;
+  double cut_azimuth_deg = 0.0;
+  int reorder_window_packets = 8;
+  double stale_timeout_s = 0.3;
+};
+
+struct TumBackendConfig {
+  std::string folder;  // backend 'tum': a TUM RGB-D sequence folder
+  double fx = 517.3, fy = 516.5, cx = 318.6, cy = 255.3;
+  double depth_factor = 5000.0;
+  double max_time_difference_s = 0.02;
+  bool paced = true;  // at the recording's rate, like a live camera
+};
+
+struct GpioBackendConfig {
+  std::string chip = "gpiochip0";  // backend 'gpio' for the radiation probe
+  int radiation_line = 17;
+  double interval_s = 1.0;
+  double uSv_h_per_cps = 0.01;  // the probe's calibration
+};
+
+struct BackendsConfig {
+  std::string encoders = "sim";   // sim | slcan | socketcan
+  std::string imu = "sim";        // sim | xsens
+  std::string lidar = "sim";      // sim | vlp16
+  std::string camera = "sim";     // sim | tum | realsense (only when built with librealsense2)
+  std::string radiation = "sim";  // sim | gpio
+  CanBackendConfig can;
+  ImuSerialBackendConfig imu_serial;
+  Vlp16BackendConfig vlp16;
+  TumBackendConfig tum;
+  GpioBackendConfig gpio;
+  double max_latency_s = 0.2;  // longest the merge waits for a quiet device
+};
+
+// The names each stream accepts, "sim" first.
+const std::vector<std::string>& encoderBackends();
+const std::vector<std::string>& imuBackends();
+const std::vector<std::string>& lidarBackends();
+const std::vector<std::string>& cameraBackends();
+const std::vector<std::string>& radiationBackends();
+
+// True when some stream is served by a live device.
+bool usesDevices(const BackendsConfig& config);
+// The live devices of every stream not served by "sim", merged. Throws
+// DeviceError for a backend this build lacks or a bad setting.
+std::unique_ptr<DeviceSource> makeDeviceSource(const BackendsConfig& config);
+
+}  // namespace tslam::hal::devices

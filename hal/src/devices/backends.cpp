@@ -1,0 +1,165 @@
+#include "tslam/hal/devices/backends.hpp"
+
+#include <cmath>
+
+#include "tslam/hal/devices/can_encoders.hpp"
+#include "tslam/hal/devices/gpio.hpp"
+#include "tslam/hal/devices/slcan.hpp"
+#include "tslam/hal/devices/socketcan.hpp"
+#include "tslam/hal/devices/tum_rgbd.hpp"
+#include "tslam/hal/devices/vlp16_udp.hpp"
+#include "tslam/hal/devices/xsens_imu.hpp"
+
+namespace tslam::hal::devices {
+
+namespace {
+
+// The radiation probe together with the chip it reads.
+class GpioRadiationProbe final : public RadiationProbe {
+ public:
+  GpioRadiationProbe(std::string chip, PulseCounterConfig config) : chip_name_(std::move(chip)), config_(config) {}
+  std::string name() const override { return "gpio:" + chip_name_; }
+  void open() override {
+    chip_ = openGpiodChip(chip_name_);
+    counter_ = std::make_unique<RadiationPulseCounter>(*chip_, config_);
+    counter_->open();
+  }
+  ReadResult<RadiationReading> read(Duration timeout) override {
+    if (counter_) return counter_->read(timeout);
+    return {ReadStatus::disconnected, std::nullopt, "gpio " + chip_name_ + ": not open"};
+  }
+  Health health() const override {
+    if (counter_) return counter_->health();
+    Health h;
+    h.reason = "gpio " + chip_name_ + ": not open";
+    return h;
+  }
+  void close() override {
+    counter_.reset();
+    chip_.reset();
+  }
+
+ private:
+  std::string chip_name_;
+  PulseCounterConfig config_;
+  std::unique_ptr<GpioChip> chip_;
+  std::unique_ptr<RadiationPulseCounter> counter_;
+};
+
+std::unique_ptr<DeviceStream> encoders(const BackendsConfig& c) {
+  CanEncoderConfig config;
+  config.node_ids.clear();
+  for (const double id : c.can.node_ids) config.node_ids.push_back(static_cast<int>(std::lround(id)));
+  config.stale_timeout = fromSeconds(c.can.stale_timeout_s);
+  config.cycle_window = fromSeconds(c.can.cycle_window_s);
+  std::unique_ptr<CanBus> bus;
+  if (c.encoders == "slcan")
+    bus = std::make_unique<slcan::SlcanBus>(slcan::SlcanConfig{c.can.slcan_port, c.can.slcan_baud, c.can.bitrate});
+  else
+    bus = std::make_unique<SocketCanBus>(
+        SocketCanConfig{c.can.socketcan_interface, {{codec::kTpdo1Base, 0x780}}});  // TPDO1 ids only
+  try {
+    return asStream<EncoderTicks>("encoders", std::make_unique<CanEncoderDevice>(std::move(bus), config));
+  } catch (const std::invalid_argument& e) {
+    throw DeviceError(std::string("backends.can: ") + e.what());
+  }
+}
+
+std::unique_ptr<DeviceStream> imu(const BackendsConfig& c) {
+  XsensImuConfig config;
+  config.port = c.imu_serial.port;
+  config.baud = c.imu_serial.baud;
+  config.stale_timeout = fromSeconds(c.imu_serial.stale_timeout_s);
+  return asStream<ImuSample>("imu", std::make_unique<XsensImuDevice>(config));
+}
+
+std::unique_ptr<DeviceStream> lidar(const BackendsConfig& c) {
+  Vlp16UdpConfig config;
+  config.bind_address = c.vlp16.bind_address;
+  config.port = c.vlp16.port;
+  config.cut_azimuth_deg = c.vlp16.cut_azimuth_deg;
+  config.reorder_window_packets = c.vlp16.reorder_window_packets;
+  config.stale_timeout = fromSeconds(c.vlp16.stale_timeout_s);
+  return asStream<LidarScan>("lidar", std::make_unique<Vlp16UdpLidar>(config));
+}
+
+std::unique_ptr<DeviceStream> camera(const BackendsConfig& c) {
+  if (c.camera == "realsense")
+    throw DeviceError(
+        "backends.camera: 'realsense' needs librealsense2, which this build does not have "
+        "(it is not a Debian package: install it and reconfigure)");
+  TumRgbdConfig config;
+  config.folder = c.tum.folder;
+  config.fx = c.tum.fx;
+  config.fy = c.tum.fy;
+  config.cx = c.tum.cx;
+  config.cy = c.tum.cy;
+  config.depth_factor = c.tum.depth_factor;
+  config.max_time_difference_s = c.tum.max_time_difference_s;
+  config.paced = c.tum.paced;
+  if (config.folder.empty()) throw DeviceError("backends.tum.folder: empty (the TUM RGB-D sequence to read)");
+  return asStream<RgbdFrame>("camera", std::make_unique<TumRgbdSequence>(config));
+}
+
+std::unique_ptr<DeviceStream> radiation(const BackendsConfig& c) {
+  PulseCounterConfig config;
+  config.line = static_cast<unsigned>(c.gpio.radiation_line);
+  config.interval_s = c.gpio.interval_s;
+  config.uSv_h_per_cps = c.gpio.uSv_h_per_cps;
+  return asStream<RadiationReading>("radiation", std::make_unique<GpioRadiationProbe>(c.gpio.chip, config));
+}
+
+void checkChoice(const std::string& stream, const std::string& value, const std::vector<std::string>& choices) {
+  for (const std::string& c : choices)
+    if (c == value) return;
+  throw DeviceError("backends." + stream + ": unknown backend '" + value + "'");
+}
+
+}  // namespace
+
+const std::vector<std::string>& encoderBackends() {
+  static const std::vector<std::string> names{"sim", "slcan", "socketcan"};
+  return names;
+}
+const std::vector<std::string>& imuBackends() {
+  static const std::vector<std::string> names{"sim", "xsens"};
+  return names;
+}
+const std::vector<std::string>& lidarBackends() {
+  static const std::vector<std::string> names{"sim", "vlp16"};
+  return names;
+}
+const std::vector<std::string>& cameraBackends() {
+  static const std::vector<std::string> names{"sim", "tum", "realsense"};
+  return names;
+}
+const std::vector<std::string>& radiationBackends() {
+  static const std::vector<std::string> names{"sim", "gpio"};
+  return names;
+}
+
+bool usesDevices(const BackendsConfig& c) {
+  for (const std::string* name : {&c.encoders, &c.imu, &c.lidar, &c.camera, &c.radiation})
+    if (*name != "sim") return true;
+  return false;
+}
+
+std::unique_ptr<DeviceSource> makeDeviceSource(const BackendsConfig& c) {
+  checkChoice("encoders", c.encoders, encoderBackends());
+  checkChoice("imu", c.imu, imuBackends());
+  checkChoice("lidar", c.lidar, lidarBackends());
+  checkChoice("camera", c.camera, cameraBackends());
+  checkChoice("radiation", c.radiation, radiationBackends());
+  std::vector<std::unique_ptr<DeviceStream>> streams;
+  if (c.encoders != "sim") streams.push_back(encoders(c));
+  if (c.imu != "sim") streams.push_back(imu(c));
+  if (c.lidar != "sim") streams.push_back(lidar(c));
+  if (c.camera != "sim") streams.push_back(camera(c));
+  if (c.radiation != "sim") streams.push_back(radiation(c));
+  if (streams.empty()) throw DeviceError("backends: every stream is 'sim': no live device to open");
+  DeviceSourceConfig merge;
+  merge.max_latency = fromSeconds(c.max_latency_s);
+  return std::make_unique<DeviceSource>(std::move(streams), merge);
+}
+
+}  // namespace tslam::hal::devices
