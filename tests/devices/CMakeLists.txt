@@ -8,4 +8,5 @@ tslam_add_test_suite(tslam_devices_tests
     test_usb_monitor.cpp
     test_tum_rgbd.cpp
     test_device_source.cpp
+    test_live_transports.cpp
   DEPENDS tslam::hal tslam::opencv)

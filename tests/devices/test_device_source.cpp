@@ -68,7 +68,7 @@ TEST_CASE("device source: streams merged in stamp order, a dead device passed ov
   CHECK_FALSE(source.next());
 }
 
-TEST_CASE("device source: every stream ended means the source ends; late messages are dropped") {
+TEST_CASE("device source: ends when every stream has ended, nothing dropped") {
   auto a = std::make_unique<ScriptedDevice<ImuSample>>("a", milliseconds(100));
   a->data(imu(1.0)).data(imu(2.0));
   auto b = std::make_unique<ScriptedDevice<EncoderTicks>>("b", milliseconds(100));

@@ -153,7 +153,7 @@ TEST_CASE("status LED: steady when ok, slow blink when stale, fast blink when di
   CHECK(chip.lines[22].writes.front().second == true);
 }
 
-TEST_CASE("libgpiod chip: opening a chip that does not exist is a clear error") {
+TEST_CASE("libgpiod chip: a missing chip is a clear error, bad lines on a real chip too") {
   if (!haveLibgpiod()) {
     CHECK_THROWS_WITH(openGpiodChip("gpiochip0"), Contains("without libgpiod"));
     TSLAM_SKIP("built without libgpiod: only the error path is checked");

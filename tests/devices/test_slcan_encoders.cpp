@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <thread>
 
+#include "fake_slcan_adapter.hpp"
 #include "pty_pair.hpp"
 #include "sim_feed.hpp"
 #include "test_support.hpp"
@@ -30,43 +31,6 @@ codec::CanFrame pdoFrame(int node, std::int32_t position) {
   pdo.position_ticks = position;
   return codec::encodeWheelPdo(pdo);
 }
-
-// The adapter side of an slcan link: answers commands ('\r', or '\a' for
-// the refused one) from a thread until the channel is opened.
-class FakeAdapter {
- public:
-  explicit FakeAdapter(tslam::test::PtyPair& pty, std::string refuse = "") : pty_(pty), refuse_(std::move(refuse)) {
-    thread_ = std::thread([this] { run(); });
-  }
-  ~FakeAdapter() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& commands() const { return commands_; }
-  bool opened() const { return opened_; }
-
- private:
-  void run() {
-    std::string line;
-    while (!stop_ && !opened_) {
-      for (const std::uint8_t b : pty_.read(20)) {
-        if (b != '\r') {
-          line.push_back(static_cast<char>(b));
-          continue;
-        }
-        commands_ += line + ";";
-        pty_.write(line == refuse_ ? "\a" : "\r");
-        if (line == "O") opened_ = true;
-        line.clear();
-      }
-    }
-  }
-  tslam::test::PtyPair& pty_;
-  std::string refuse_;
-  std::string commands_;
-  std::atomic<bool> stop_{false}, opened_{false};
-  std::thread thread_;
-};
 
 std::string slcanLine(const codec::CanFrame& frame) { return slcan::encodeFrame({frame, false, false}); }
 
@@ -189,7 +153,7 @@ TEST_CASE("slcan adapter through a pty: simulator frames, noise, stale node, unp
   config.reconnect_interval = milliseconds(20);
   CanEncoderDevice device(std::make_unique<slcan::SlcanBus>(slcan::SlcanConfig{link.string(), 115200, 500000}), config);
   {
-    FakeAdapter adapter(*pty);
+    tslam::test::FakeSlcanAdapter adapter(*pty);
     device.open();
     CHECK(adapter.commands() == "C;S6;O;");
   }
@@ -245,7 +209,7 @@ TEST_CASE("slcan adapter through a pty: simulator frames, noise, stale node, unp
   pty = std::make_unique<tslam::test::PtyPair>();
   tslam::test::pointSymlink(link, pty->slavePath());
   {
-    FakeAdapter adapter(*pty);
+    tslam::test::FakeSlcanAdapter adapter(*pty);
     std::this_thread::sleep_for(milliseconds(30));
     CHECK(device.read(milliseconds(50)).status != ReadStatus::message);  // reopens, nothing sent yet
     CHECK(adapter.opened());
@@ -264,7 +228,7 @@ TEST_CASE("slcan adapter through a pty: simulator frames, noise, stale node, unp
 TEST_CASE("slcan adapter that refuses the bit rate or does not answer: clear errors") {
   tslam::test::PtyPair pty;
   {
-    FakeAdapter adapter(pty, "S4");
+    tslam::test::FakeSlcanAdapter adapter(pty, "S4");
     slcan::SlcanBus bus({pty.slavePath(), 115200, 125000, milliseconds(300)});
     CHECK_THROWS_WITH(bus.open(), Contains("refused 'S4'"));
   }
