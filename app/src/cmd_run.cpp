@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "tslam/app/config.hpp"
 #include "tslam/app/export/export_run.hpp"
+#include "tslam/app/field_log.hpp"
 #include "tslam/app/survey.hpp"
 
 namespace tslam::app::cli {
@@ -34,6 +35,7 @@ struct RunArgs {
   std::string config_file;
   std::string out_dir;
   std::string world;
+  std::string replay;
   double duration_s = -1;
   bool quiet = false;
   bool no_export = false;
@@ -84,19 +86,28 @@ void addRunCommand(CLI::App& app) {
       ->check(CLI::IsMember({"ring", "room", "city"}));
   cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--replay", args->replay, "run on a field log (the replay backend) instead of the simulator")
+      ->type_name("FILE.mcap")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
   cmd->add_flag("--no-export", args->no_export,
                 "skip `tunnelslam export` (radiation map, plots, report.html) at the end");
   cmd->callback([args] {
-    const Config config = configFor(*args);
+    Config config = configFor(*args);
     std::signal(SIGINT, onStopSignal);
     std::signal(SIGTERM, onStopSignal);
     SurveyOptions options;
     options.out_dir = config.run.out_dir;
     options.stop = &g_stop_requested;
     if (!args->quiet && isatty(STDERR_FILENO)) options.progress = printProgress;
-    const SurveySummary summary = runSimulatedSurvey(config, options);
+    const auto recorder = startRunLog(config, args->replay, options);  // log.enabled: records through options.tap
+    const SurveySummary summary =
+        args->replay.empty() ? runSimulatedSurvey(config, options) : runReplaySurvey(config, args->replay, options);
     std::cout << formatSummary(summary);
+    if (recorder) {
+      recorder->close();
+      std::cout << formatRecorderStats(recorder->stats());
+    }
     if (!args->no_export) exportResults(options.out_dir);
     std::cout << "outputs in " << options.out_dir.string() << "/\n";
   });

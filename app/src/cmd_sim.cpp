@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "tslam/app/config.hpp"
+#include "tslam/app/field_log.hpp"
 #include "tslam/app/sim_files.hpp"
 #include "tslam/hal/sim/simulator.hpp"
 
@@ -33,7 +34,7 @@ void runStreams(sim::Simulator& s) {
 void addSimCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim", "simulate a world and survey; write its ground truth and world files");
   struct Options {
-    std::string world, config_file, out = "sim-out";
+    std::string world, config_file, out = "sim-out", log;
     double duration = 0;
     std::uint64_t seed = 0;
     bool streams = false;
@@ -47,6 +48,8 @@ void addSimCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "output folder")->capture_default_str();
   cmd->add_option("--config", o->config_file, "YAML configuration file (its `sim` section)")->type_name("FILE");
   cmd->add_flag("--streams", o->streams, "also run every sensor stream and report counts and speed");
+  cmd->add_option("--log", o->log, "record every sensor stream to this field log (LIDAR as raw packets; config `log`)")
+      ->type_name("FILE.mcap");
   cmd->callback([o, cmd] {
     Config config;
     if (!o->config_file.empty()) {
@@ -59,6 +62,7 @@ void addSimCommand(CLI::App& app) {
     if (!o->world.empty()) config.sim.world = o->world;
     if (cmd->count("--duration") > 0) config.sim.duration_s = o->duration;
     if (cmd->count("--seed") > 0) config.sim.seed = o->seed;
+    if (!o->log.empty() && config.sim.lidar.output == "scans") config.sim.lidar.output = "packets";
     std::error_code ec;
     fs::create_directories(o->out, ec);
     if (ec) throw CommandFailure("sim: cannot create " + o->out + ": " + ec.message());
@@ -68,7 +72,8 @@ void addSimCommand(CLI::App& app) {
       std::cout << "sim: " << config.sim.world << " world, " << config.sim.duration_s << " s, seed " << config.sim.seed
                 << ": wrote groundtruth.tum, landmarks.yaml, monitors.csv, monitors_truth.csv, world.yaml to " << o->out
                 << "\n";
-      if (o->streams) runStreams(s);
+      if (!o->log.empty()) std::cout << formatRecorderStats(recordSource(s, o->log, config.log, simulatorSite(s)));
+      if (o->streams && o->log.empty()) runStreams(s);
     } catch (const std::invalid_argument& e) {
       throw CommandFailure(std::string("invalid simulator configuration: ") + e.what());
     } catch (const std::runtime_error& e) {

@@ -28,6 +28,8 @@ void addVersionCommand(CLI::App& app);
 void addRegisterCommand(CLI::App& app);
 void addEvalCommand(CLI::App& app);
 void addGraphCommand(CLI::App& app);
+void addLogCommand(CLI::App& app);
+void addRecordCommand(CLI::App& app);  // in cmd_log.cpp
 // Returns the `bench` parent; bench subcommands are added to it.
 CLI::App& addBenchCommand(CLI::App& app);
 void addBenchEstimationCommand(CLI::App& bench);

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   cli::addRunCommand(app);
   cli::addEvalCommand(app);
   cli::addGraphCommand(app);
+  cli::addLogCommand(app);
+  cli::addRecordCommand(app);
   [[maybe_unused]] CLI::App& bench = cli::addBenchCommand(app);
   cli::addBenchEstimationCommand(bench);
   try {

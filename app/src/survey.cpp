@@ -172,6 +172,7 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
     auto message = input.source->next();
     summary.source_s += secondsSince(source_start);
     if (!message) break;
+    if (options.tap) options.tap(*message);
     const hal::Time stamp = hal::stampOf(*message);
     if (!first) first = stamp;
     last = stamp;

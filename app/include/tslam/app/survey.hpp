@@ -49,6 +49,8 @@ struct SurveyOptions {
   const std::atomic<bool>* stop = nullptr;
   // Called now and then with the fraction done (0..1) for a progress bar.
   std::function<void(double)> progress;
+  // Called with every message the source serves, before the pipeline sees it (the field-log recorder).
+  std::function<void(const hal::SensorMessage&)> tap;
 };
 
 // What a survey runs on besides the configuration: the merged sensor

@@ -1,0 +1,153 @@
+#include "tslam/app/field_log.hpp"
+
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace tslam::app {
+
+namespace {
+
+using Json = nlohmann::json;
+using hal::log::LogError;
+
+Json matrixJson(const Eigen::Isometry3d& T) {
+  Json m = Json::array();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) m.push_back(T.matrix()(r, c));
+  return m;
+}
+
+Eigen::Isometry3d matrixFrom(const Json& m) {
+  if (!m.is_array() || m.size() != 12) throw std::invalid_argument("a pose must be 12 numbers (3x4, row-major)");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T.matrix()(r, c) = m.at(static_cast<std::size_t>(4 * r + c)).get<double>();
+  return T;
+}
+
+const std::string& entry(const hal::log::Metadata& m, const std::string& key, const std::string& where) {
+  const auto it = m.entries.find(key);
+  if (it == m.entries.end()) throw LogError(where + ": no entry '" + key + "'");
+  return it->second;
+}
+
+}  // namespace
+
+hal::log::Metadata siteMetadata(const SiteInfo& site) {
+  Json doors = Json::array();
+  for (const KnownDoor& d : site.doors)
+    doors.push_back(
+        {{"id", d.id}, {"T_world_door", matrixJson(d.T_world_door)}, {"wall_thickness_m", d.wall_thickness_m}});
+  return {kSiteMetadataName, {{"T_world_start", matrixJson(site.T_world_start).dump()}, {"doors", doors.dump()}}};
+}
+
+std::optional<SiteInfo> readSite(const hal::log::McapReader& reader) {
+  for (const hal::log::Metadata& m : reader.metadata()) {
+    if (m.name != kSiteMetadataName) continue;
+    const std::string where = reader.path().string() + ": metadata " + kSiteMetadataName;
+    try {
+      SiteInfo site;
+      site.T_world_start = matrixFrom(Json::parse(entry(m, "T_world_start", where)));
+      for (const Json& d : Json::parse(entry(m, "doors", where)))
+        site.doors.push_back(
+            {d.at("id").get<std::string>(), matrixFrom(d.at("T_world_door")), d.at("wall_thickness_m").get<double>()});
+      return site;
+    } catch (const LogError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw LogError(where + ": " + e.what());
+    }
+  }
+  return std::nullopt;
+}
+
+SiteInfo simulatorSite(const hal::sim::Simulator& simulator) {
+  SiteInfo site;
+  site.T_world_start = simulator.T_world_robot(hal::Time{});
+  for (const auto& d : simulator.world().doors()) site.doors.push_back({d.id, d.T_world_door, d.wall_thickness_m});
+  return site;
+}
+
+hal::log::RecorderStats recordSource(hal::MessageSource& source, const std::filesystem::path& path,
+                                     const hal::log::LogConfig& config, const std::optional<SiteInfo>& site) {
+  hal::log::RecorderConfig recorder_config = hal::log::recorderConfig(config);
+  recorder_config.wait_when_full = true;
+  if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+  hal::log::Recorder recorder(path, recorder_config);
+  if (site) recorder.addMetadata(siteMetadata(*site));
+  while (auto message = source.next()) {
+    if (!recorder.record(std::move(*message)) && recorder.stats().stopped) break;
+  }
+  recorder.close();
+  return recorder.stats();
+}
+
+std::shared_ptr<hal::log::Recorder> startSurveyLog(const hal::log::LogConfig& config,
+                                                   const std::filesystem::path& out_dir,
+                                                   const std::optional<SiteInfo>& site) {
+  const auto path = hal::log::logFilePath(config, out_dir, hal::log::utcCompactNow());
+  std::filesystem::create_directories(path.parent_path());
+  auto recorder = std::make_shared<hal::log::Recorder>(path, hal::log::recorderConfig(config));
+  if (site) recorder->addMetadata(siteMetadata(*site));
+  return recorder;
+}
+
+std::function<void(const hal::SensorMessage&)> surveyTap(std::shared_ptr<hal::log::Recorder> recorder, bool scans_too) {
+  return [recorder = std::move(recorder), scans_too](const hal::SensorMessage& message) {
+    if (scans_too || !std::holds_alternative<hal::LidarScan>(message)) recorder->record(message);
+  };
+}
+
+std::shared_ptr<hal::log::Recorder> startRunLog(Config& config, const std::filesystem::path& replay,
+                                                SurveyOptions& options) {
+  if (!config.log.enabled) return nullptr;
+  std::optional<SiteInfo> site;
+  bool scans_too = true;
+  if (!replay.empty()) {
+    site = readSite(hal::log::McapReader(replay));
+  } else {
+    site = simulatorSite(hal::sim::Simulator(config.sim));
+    if (config.sim.lidar.output == "scans") {
+      config.sim.lidar.output = "both";
+      scans_too = false;
+    }
+  }
+  auto recorder = startSurveyLog(config.log, options.out_dir, site);
+  options.tap = surveyTap(recorder, scans_too);
+  return recorder;
+}
+
+std::string formatRecorderStats(const hal::log::RecorderStats& s) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(1) << "field log: " << s.files.size()
+    << (s.files.size() == 1 ? " file" : " files") << " ("
+    << (s.files.empty() ? std::string("none") : s.files.front().string()) << (s.files.size() > 1 ? ", ..." : "")
+    << "), " << s.written << " messages written, " << s.dropped << " dropped, " << static_cast<double>(s.bytes) / 1e6
+    << " MB\n";
+  for (const auto& c : s.channels)
+    if (c.dropped > 0) o << "  dropped " << c.topic << ": " << c.dropped << " of " << c.written + c.dropped << "\n";
+  if (s.stopped) o << "  " << s.stop_reason << "\n";
+  return o.str();
+}
+
+SurveyInput replayInput(hal::log::ReplaySource& source) {
+  const auto& reader = source.reader();
+  SurveyInput input;
+  input.name = "replay:" + reader.path().string();
+  input.source = &source;
+  if (const auto site = readSite(reader)) {
+    input.T_world_start = site->T_world_start;
+    input.doors = site->doors;
+  }
+  const auto& stats = reader.statistics();
+  input.expected_duration_s = static_cast<double>(stats.message_end_time - stats.message_start_time) * 1e-9;
+  return input;
+}
+
+SurveySummary runReplaySurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options) {
+  hal::log::ReplaySource source(log);
+  return runSurvey(config, replayInput(source), options);
+}
+
+}  // namespace tslam::app
