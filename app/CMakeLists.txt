@@ -29,6 +29,8 @@ tslam_add_module(app
     src/export/canvas.cpp src/export/csv_table.cpp src/export/export_run.cpp src/export/monitor_check.cpp src/export/plots.cpp src/export/radiation_map.cpp src/export/reconstruction.cpp src/export/report_html.cpp src/export/run_folder.cpp
     src/evaluation.cpp
     src/map_image.cpp
+    src/field_log.cpp
+    src/config_log.cpp
   DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph tslam::opencv
   PRIVATE_DEPENDS yaml-cpp nlohmann_json::nlohmann_json)
 
@@ -43,6 +45,7 @@ add_executable(tunnelslam
   src/cmd_run.cpp
   src/cmd_eval.cpp
   src/cmd_graph.cpp
+  src/cmd_log.cpp
   src/cmd_version.cpp)
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated src)
 target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)

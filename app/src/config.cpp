@@ -23,6 +23,7 @@ void describe(ConfigVisitor& v, Config& c) {
   v.section("estimation", "the EKF over wheel, inertial and visual odometry", [&] { describe(v, c.estimation); });
   v.section("pipeline", "the SLAM flow: keyframes, fault tolerance, degeneracy, doors", [&] { describe(v, c.pipeline); });
   v.section("registration", "scan matching: sampling, normals, ICP", [&] { describe(v, c.registration); });
+  v.section("log", "field log: recording every sensor stream to disk (MCAP)", [&] { describe(v, c.log); });
 }
 
 }  // namespace tslam::app

@@ -9,6 +9,7 @@
 #include "tslam/app/pipeline_config.hpp"
 #include "tslam/estimation/odometry.hpp"
 #include "tslam/graph/graph_config.hpp"
+#include "tslam/hal/log/log_config.hpp"
 #include "tslam/hal/devices/backends.hpp"
 #include "tslam/hal/sim/sim_config.hpp"
 #include "tslam/registration/registration_config.hpp"
@@ -32,6 +33,7 @@ struct Config {
   estimation::EstimationConfig estimation;
   registration::RegistrationConfig registration;  // section added by config_registration.cpp
   graph::GraphConfig graph;                       // section added by config_graph.cpp
+  hal::log::LogConfig log;                        // section added by config_log.cpp
 };
 
 void describe(ConfigVisitor& v, hal::sim::SimConfig& config);  // app/src/config_sim.cpp
@@ -39,6 +41,7 @@ void describe(ConfigVisitor& v, estimation::EstimationConfig& config);  // app/s
 void describe(ConfigVisitor& v, PipelineConfig& config);  // app/src/config_pipeline.cpp
 void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/src/config_registration.cpp
 void describe(ConfigVisitor& v, graph::GraphConfig& config);  // app/src/config_graph.cpp
+void describe(ConfigVisitor& v, hal::log::LogConfig& config);  // app/src/config_log.cpp
 void describe(ConfigVisitor& v, BackendsConfig& config);  // app/src/config_backends.cpp
 void describe(ConfigVisitor& v, Config& config);
 
