@@ -1,7 +1,9 @@
 // Live devices merged in stamp order, health per stream, devices chosen by
 // name from the backends configuration.
 #include <catch2/catch.hpp>
+#include <deque>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "test_support.hpp"
 #include "tslam/hal/devices/backends.hpp"
@@ -27,6 +29,25 @@ ImuSample imu(double t) {
   m.stamp = timeFromSeconds(t);
   return m;
 }
+
+// A live device that delivers its pending messages, then waits out every timeout.
+template <class Message>
+struct QuietDevice final : Device<Message> {
+  std::deque<Message> pending;
+  std::string name() const override { return "quiet"; }
+  void open() override {}
+  ReadResult<Message> read(Duration timeout) override {
+    if (pending.empty()) {
+      std::this_thread::sleep_for(timeout);
+      return {ReadStatus::timeout, std::nullopt, ""};
+    }
+    Message m = pending.front();
+    pending.pop_front();
+    return {ReadStatus::message, m, ""};
+  }
+  Health health() const override { return {HealthState::ok, "", std::nullopt, 0, 0}; }
+  void close() override {}
+};
 
 }  // namespace
 
@@ -66,6 +87,20 @@ TEST_CASE("device source: streams merged in stamp order, a dead device passed ov
   CHECK_THAT(health[2].health.reason, Contains("no route to 192.168.1.201"));
   source.stop();
   CHECK_FALSE(source.next());
+}
+
+TEST_CASE("device source: finish() hands out what is queued, then ends") {
+  auto live = std::make_unique<QuietDevice<ImuSample>>();
+  live->pending = {imu(1.0), imu(1.1)};  // then quiet, never ended
+  std::vector<std::unique_ptr<DeviceStream>> streams;
+  streams.push_back(asStream<ImuSample>("imu", std::move(live)));
+  streams.push_back(asStream<EncoderTicks>("encoders", std::make_unique<QuietDevice<EncoderTicks>>()));
+  DeviceSource source(std::move(streams), {std::chrono::seconds(10), milliseconds(5), 100, milliseconds(50)});
+  std::this_thread::sleep_for(milliseconds(50));
+  source.finish();  // both messages are queued, held for the quiet stream
+  std::size_t delivered = 0;
+  while (source.next()) ++delivered;
+  CHECK(delivered == 2);
 }
 
 TEST_CASE("device source: ends when every stream has ended, nothing dropped") {

@@ -26,9 +26,14 @@ void DeviceSource::stop() {
   changed_.notify_all();
 }
 
+void DeviceSource::finish() {
+  finish_ = true;
+  changed_.notify_all();
+}
+
 void DeviceSource::readLoop(Lane& lane) {
   bool opened = false;
-  while (!stop_) {
+  while (!stop_ && !finish_) {
     if (!opened) {
       try {
         lane.device->open();
@@ -76,7 +81,7 @@ std::optional<std::size_t> DeviceSource::ready(std::chrono::steady_clock::time_p
   const Queued& head = lanes_[*oldest]->queue.front();
   if (now - head.arrived >= config_.max_latency) return oldest;
   for (const auto& lane : lanes_)
-    if (lane->queue.empty() && !lane->ended) return std::nullopt;
+    if (lane->queue.empty() && !lane->ended && !finish_) return std::nullopt;
   return oldest;
 }
 
@@ -96,7 +101,7 @@ std::optional<SensorMessage> DeviceSource::next() {
       return std::move(q.message);
     }
     bool all_ended = true;
-    for (const auto& lane : lanes_) all_ended = all_ended && lane->ended && lane->queue.empty();
+    for (const auto& lane : lanes_) all_ended = all_ended && (lane->ended || finish_) && lane->queue.empty();
     if (all_ended) return std::nullopt;
     changed_.wait_for(lock, config_.read_timeout);
   }

@@ -76,6 +76,8 @@ class DeviceSource final : public MessageSource {
   std::optional<SensorMessage> next() override;
   std::vector<StreamHealth> health() const override;
   void stop();
+  // Stops reading; next() hands out what is already queued, then ends.
+  void finish();
   std::uint64_t droppedLate() const;
 
  private:
@@ -100,6 +102,7 @@ class DeviceSource final : public MessageSource {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> finish_{false};
   std::optional<Time> last_out_;
   std::uint64_t dropped_late_ = 0;
 };
