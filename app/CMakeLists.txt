@@ -38,6 +38,7 @@ add_executable(tunnelslam
   src/main.cpp
   src/cmd_bench.cpp
   src/cmd_bench_estimation.cpp
+  src/cmd_calibrate.cpp
   src/cmd_config.cpp
   src/cmd_sim.cpp
   src/cmd_export.cpp

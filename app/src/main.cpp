@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   cli::addRecordCommand(app);
   [[maybe_unused]] CLI::App& bench = cli::addBenchCommand(app);
   cli::addBenchEstimationCommand(bench);
+  cli::addCalibrateCommand(app);
+  cli::addBenchCalibrationCommand(bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
