@@ -37,3 +37,23 @@ if(TARGET tslam_registration_bench)
     target_link_libraries(tslam_registration_bench PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
   endif()
 endif()
+
+# Feature registration from far guesses against PCL's and Open3D's global
+# registration (optional peers), and its aliasing in the simulated tunnel.
+tslam_add_benchmark(tslam_features_bench
+  SOURCES bench_features.cpp
+  DEPENDS tslam::registration tslam::hal)
+if(TARGET tslam_features_bench)
+  if(PCL_FOUND)
+    target_sources(tslam_features_bench PRIVATE bench_features_pcl.cpp)
+    target_compile_definitions(tslam_features_bench PRIVATE TSLAM_HAVE_PCL=1)
+    set_source_files_properties(bench_features_pcl.cpp PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+    target_include_directories(tslam_features_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(tslam_features_bench PRIVATE ${PCL_LIBRARIES})
+  endif()
+  if(Open3D_FOUND AND OpenMP_CXX_FOUND)
+    target_sources(tslam_features_bench PRIVATE bench_features_open3d.cpp)
+    target_compile_definitions(tslam_features_bench PRIVATE TSLAM_HAVE_OPEN3D=1)
+    target_link_libraries(tslam_features_bench PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
+  endif()
+endif()
