@@ -121,6 +121,7 @@ void describe(ConfigVisitor& v, r::FeatureConfig& c) {
           "1 - runner-up inliers / inliers below this (ambiguous, aliased): no reliable match", Range::between(0, 1));
   v.field("min_refined_fitness", c.min_refined_fitness, "ICP refinement fitness below this: no reliable match",
           Range::between(0, 1));
+  v.field("reject_degenerate", c.reject_degenerate, "a degenerate ICP refinement: no reliable match");
   v.field("refine", c.refine, "refine the feature match with ICP");
 }
 

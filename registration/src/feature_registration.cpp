@@ -250,6 +250,10 @@ FeatureAlignment FeatureRegistration::alignFeatures(const PreparedCloud& source,
   else if (refined.fitness < config_.min_refined_fitness)
     refined.failure = "no reliable match: refined overlap " + std::to_string(refined.fitness) +
                       " below min_refined_fitness " + std::to_string(config_.min_refined_fitness);
+  else if (config_.reject_degenerate && refined.degenerate())
+    refined.failure = "no reliable match: the refined match is degenerate (" +
+                      std::to_string(refined.degenerate_directions.size()) +
+                      " direction(s) the data do not constrain, so the feature fit is unchecked there)";
   return out;
 }
 

@@ -21,8 +21,8 @@
 // "No reliable match" instead of a wrong one: too few inliers, a too small
 // inlier ratio, or an ambiguous best (a hypothesis far from the best,
 // e.g. one lattice period away, with nearly as many inliers: confidence =
-// 1 - runner_up_inliers / inliers), or an ICP refinement that fails or
-// overlaps too little.
+// 1 - runner_up_inliers / inliers), or an ICP refinement that fails,
+// overlaps too little or is degenerate.
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
@@ -65,6 +65,10 @@ struct FeatureConfig {
   // After the ICP refinement: at least this fraction of the source points
   // must have a correspondence.
   double min_refined_fitness = 0.3;
+  // ...and no degenerate direction: along one the ICP cannot check the
+  // feature fit (in the simulated ring, sensor-fixed scan-pattern key points
+  // matched at zero axial shift and ICP kept it; docs/benchmarks.md).
+  bool reject_degenerate = true;
   bool refine = true;  // run our ICP from the coarse fit (align() always does unless false)
 };
 
