@@ -10,3 +10,10 @@ tslam_add_test_suite(tslam_devices_tests
     test_device_source.cpp
     test_live_transports.cpp
   DEPENDS tslam::hal tslam::opencv)
+
+# The whole pipeline over the real transports (needs the app library).
+tslam_add_test_suite(tslam_devices_survey_tests
+  SOURCES
+    pty_pair.cpp
+    test_survey_live.cpp
+  DEPENDS tslam::app)
