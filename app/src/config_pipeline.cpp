@@ -79,6 +79,9 @@ void describe(ConfigVisitor& v, PipelineConfig& c) {
   v.section("camera_extrinsic", "T_robot_camera, the calibrated camera mounting (optical frame)",
             [&] { describe(v, c.camera_extrinsic); });
   v.field("camera_pixel_stride", c.camera_pixel_stride, "back-project every Nth depth pixel", Range::atLeast(1));
+  v.field("accumulate_scans", c.accumulate_scans,
+          "LIDAR: a keyframe cloud merges up to this many scans since the previous keyframe (1: its own only)",
+          Range::atLeast(1));
   v.section("keyframes", "when a new keyframe is taken (step 1)", [&] { describe(v, c.keyframes); });
   v.section("fault_tolerance", "the paper's rules (a)-(g)", [&] { describe(v, c.fault_tolerance); });
   v.section("degeneracy", "directions ICP cannot observe (a featureless corridor's axis)",

@@ -127,6 +127,21 @@ void describe(ConfigVisitor& v, r::FeatureConfig& c) {
 
 }  // namespace
 
+r::RegistrationConfig surveyRegistrationDefaults() {
+  r::RegistrationConfig c;
+  // The EKF increment is a good guess (cm over a keyframe), so the
+  // correspondence search can be tight; far outliers then cannot pull.
+  c.icp.max_correspondence_distance_m = 0.5;
+  // Far from a VLP-16 its rings are lines: a normal fitted to a line is
+  // arbitrary and biases point-to-plane ICP (measured on the simulated ring:
+  // ~0.2 deg roll and ~1 cm height per match). Such targets are skipped.
+  c.icp.min_target_planarity = 0.3;
+  // The tunnel's axis is weak rather than absent (pipes, magnets, normal
+  // noise give it 0.01..0.05): flag it, so that the EKF holds it.
+  c.icp.degeneracy_threshold = 0.05;
+  return c;
+}
+
 void describe(ConfigVisitor& v, r::RegistrationConfig& c) {
   v.choice("method", c.method, {"icp", "feature"},
            "registration method: icp, or feature (ISS + FPFH + RANSAC, then icp; ignores the initial guess)");

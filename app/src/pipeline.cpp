@@ -51,6 +51,13 @@ Matrix6d tangentToG2o(const Matrix6d& information_tangent) {
   return m.asDiagonal() * information_tangent * m.asDiagonal();
 }
 
+// Symmetric, with the round-off of the projections above (eigenvalues of
+// -1e-12 where a direction got no information) clamped to zero.
+Matrix6d positiveSemiDefinite(const Matrix6d& information) {
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(0.5 * (information + information.transpose()));
+  return eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
+}
+
 }  // namespace
 
 const char* toString(SmsVerdict verdict) noexcept {
@@ -156,7 +163,10 @@ void Pipeline::processCloud(const Cloud& cloud) {
     ++stats_.clouds_without_pose;
     return;
   }
-  if (!selector_.isKeyframe(cloud.stamp, ekf->T_odom_robot)) return;
+  if (!selector_.isKeyframe(cloud.stamp, ekf->T_odom_robot)) {
+    keepForAccumulation(cloud, ekf->T_odom_robot);
+    return;
+  }
   selector_.accept(cloud.stamp, ekf->T_odom_robot);
   addKeyframe(cloud, *ekf);
 }
@@ -171,6 +181,32 @@ registration::PointCloud Pipeline::toRobotFrame(const Cloud& cloud) {
       return pose ? std::optional(pose->T_odom_robot) : std::nullopt;
     };
   return lidarToRobot(*cloud.scan, T_robot_lidar_, lookup);
+}
+
+void Pipeline::keepForAccumulation(const Cloud& cloud, const Eigen::Isometry3d& T_odom_robot) {
+  const auto keep = static_cast<std::size_t>(setup_.pipeline.accumulate_scans - 1);
+  if (!cloud.scan || keep == 0) return;
+  // Sampled now (range filter, voxels) so that the merge stays cheap.
+  recent_scans_.push_back({T_odom_robot, registration::sampleCloud(toRobotFrame(cloud), sampling_)});
+  while (recent_scans_.size() > keep) recent_scans_.pop_front();
+}
+
+// The keyframe's own scan and the scans kept since the previous keyframe,
+// all in the keyframe's robot frame (EKF increments: mm over a second).
+registration::PointCloud Pipeline::withRecentScans(const registration::PointCloud& cloud_robot,
+                                                   const Eigen::Isometry3d& T_odom_robot) {
+  StopWatch watch(timing_.deskew_ms);
+  registration::PointCloud merged = cloud_robot;
+  const Eigen::Isometry3d T_robot_odom = T_odom_robot.inverse();
+  for (const auto& recent : recent_scans_) {
+    const Eigen::Isometry3f T_keyframe_scan = (T_robot_odom * recent.T_odom_robot).cast<float>();
+    for (const auto& p : recent.cloud_robot.positions) merged.positions.push_back(T_keyframe_scan * p);
+    merged.intensities.insert(merged.intensities.end(), recent.cloud_robot.intensities.begin(),
+                              recent.cloud_robot.intensities.end());
+  }
+  if (!recent_scans_.empty()) merged.times.clear();  // per-point times are per scan: meaningless merged
+  recent_scans_.clear();
+  return merged;
 }
 
 Pipeline::Match Pipeline::matchWithPrior(const registration::PreparedCloud& source,
@@ -208,7 +244,7 @@ SmsVerdict Pipeline::judgeSms(const Match& match, const Eigen::Isometry3d& T_pre
   return SmsVerdict::accepted;
 }
 
-Matrix6d Pipeline::edgeInformation(const Match& match, bool use_match) const {
+Matrix6d Pipeline::edgeInformation(const Match& match, bool use_match, const Matrix6d& information_degenerate) const {
   if (!use_match) return tangentToG2o(match.prior_information);
   const auto& r = match.result;
   const auto& ft = setup_.pipeline.fault_tolerance;
@@ -220,8 +256,9 @@ Matrix6d Pipeline::edgeInformation(const Match& match, bool use_match) const {
   const double strongest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(info.topLeftCorner<3, 3>()).eigenvalues()(2);
   const double ceiling = 1.0 / (ft.edge_sigma_floor_m * ft.edge_sigma_floor_m);
   if (strongest > ceiling) info *= ceiling / strongest;
-  // Degenerate directions: no information from the match there, the
-  // odometry's instead (the match kept the prior there, too).
+  // Degenerate directions: no information from the match there; the
+  // caller's instead (the EKF increment's for odometry edges, none for a
+  // neighbour, whose guess there is the graph's own estimate).
   if (setup_.pipeline.degeneracy.handle && r.degenerate()) {
     Eigen::MatrixXd directions(6, static_cast<Eigen::Index>(r.degenerate_directions.size()));
     for (std::size_t i = 0; i < r.degenerate_directions.size(); ++i)
@@ -230,9 +267,9 @@ Matrix6d Pipeline::edgeInformation(const Match& match, bool use_match) const {
                               Eigen::MatrixXd::Identity(6, directions.cols());
     const Matrix6d in_degenerate = Q * Q.transpose();
     const Matrix6d constrained = Matrix6d::Identity() - in_degenerate;
-    info = constrained * info * constrained + in_degenerate * match.prior_information * in_degenerate;
+    info = constrained * info * constrained + in_degenerate * information_degenerate * in_degenerate;
   }
-  return tangentToG2o(0.5 * (info + info.transpose()));
+  return tangentToG2o(positiveSemiDefinite(info));
 }
 
 void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf) {
@@ -249,13 +286,15 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   T_odom_previous_ = ekf.T_odom_robot;
   record.distance_m = first ? 0.0 : keyframes_.back().distance_m + T_prev_cur_ekf.translation().norm();
 
-  // Steps 3-4: acquire the cloud, deskewed, in the robot frame (calibrated extrinsic).
+  // Steps 3-4: acquire the cloud, deskewed, in the robot frame (calibrated
+  // extrinsic), with the scans since the previous keyframe.
   const registration::PointCloud cloud_robot = toRobotFrame(cloud);
+  const registration::PointCloud keyframe_cloud = withRecentScans(cloud_robot, ekf.T_odom_robot);
   std::shared_ptr<const registration::PreparedCloud> prepared;
   {
     StopWatch watch(timing_.prepare_ms);
     prepared = std::make_shared<const registration::PreparedCloud>(
-        registration::PreparedCloud::build(cloud_robot, sampling_, normals_));
+        registration::PreparedCloud::build(keyframe_cloud, sampling_, normals_));
   }
 
   // Step 5: SMS against the previous keyframe, the EKF increment as the guess.
@@ -298,7 +337,7 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
     edge.from = id - 1;
     edge.to = id;
     edge.T_from_to = T_prev_cur;
-    edge.information = edgeInformation(sms, record.sms == SmsVerdict::accepted);
+    edge.information = edgeInformation(sms, record.sms == SmsVerdict::accepted, sms.prior_information);
     edge.kernel = setup_.graph.odometry_kernel.kernel();
     edge.kind = graph::EdgeKind::kOdometry;
     graph_.addEdge(edge);
@@ -388,7 +427,7 @@ void Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const r
     edge.from = neighbour.id;
     edge.to = id;
     edge.T_from_to = r.T_target_source;
-    edge.information = edgeInformation(match, true);
+    edge.information = edgeInformation(match, true, Matrix6d::Zero());
     edge.kind = loop_closure ? graph::EdgeKind::kLoopClosure : graph::EdgeKind::kOther;
     edge.kernel = loop_closure ? setup_.graph.loop_closure_kernel.kernel() : setup_.graph.odometry_kernel.kernel();
     graph_.addEdge(edge);

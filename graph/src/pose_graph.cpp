@@ -1,6 +1,7 @@
 // Storage of the pose graph; the solver is in lm_solver.cpp.
 #include "tslam/graph/pose_graph.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <stdexcept>
 
 #include "solver_cache.hpp"
@@ -20,8 +21,11 @@ void checkInformation(const Matrix6d& information, int dof, const std::string& w
   if (!block.allFinite()) throw std::invalid_argument(what + ": information matrix has non-finite entries");
   if ((block - block.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + block.cwiseAbs().maxCoeff()))
     throw std::invalid_argument(what + ": information matrix is not symmetric");
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(block);
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || (ldlt.vectorD().array() < 0).any())
+  // A direction with no information is legitimate (a degenerate match);
+  // its eigenvalue is zero up to round-off, hence the tolerance.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(block, Eigen::EigenvaluesOnly);
+  const double tolerance = 1e-9 * (1.0 + block.cwiseAbs().maxCoeff());
+  if (eigen.info() != Eigen::Success || eigen.eigenvalues().minCoeff() < -tolerance)
     throw std::invalid_argument(what + ": information matrix is not positive semi-definite");
 }
 

@@ -6,6 +6,7 @@
 #include "test_support.hpp"
 #include "tslam/app/evaluation.hpp"
 #include "tslam/app/survey.hpp"
+#include "tslam/registration/cloud_io.hpp"
 
 using namespace tslam::app;
 
@@ -34,13 +35,12 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
   CHECK(s.doors_anchored >= 1);
   CHECK(s.doors.missed == 0);
   REQUIRE(s.error);
-  // Measured here on this stretch: EKF rms 0.94 m, SMS 8.2 m, GGO 0.64 m
-  // (max 1.19 m). The issue's floor (0.20 m rms) is not met yet: scan
-  // matching on the simulated VLP-16 clouds carries a few cm and a small
-  // pitch bias per match (docs/benchmarks.md). These bounds guard against
-  // regressions, and the graph must beat both open chains.
-  CHECK(s.error->at("ggo").rms_m < 1.0);
-  CHECK(s.error->at("ggo").max_m < 2.0);
+  // Measured here on this stretch: EKF rms 1.06 m, SMS 1.39 m, GGO 0.14 m
+  // (max 0.29 m); before keyframe clouds merged the scans since the last
+  // keyframe it was GGO 0.64 m. The issue's floors (0.20 m rms, 0.50 m max)
+  // hold here; over the full ring they do not yet (docs/benchmarks.md).
+  CHECK(s.error->at("ggo").rms_m < 0.20);
+  CHECK(s.error->at("ggo").max_m < 0.50);
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
   CHECK(s.error->at("ggo").rms_m < s.error->at("sms").rms_m);
   for (const char* file : {"trajectory_ekf.tum", "trajectory_sms.tum", "trajectory_ggo.tum", "graph.g2o",
@@ -72,4 +72,21 @@ TEST_CASE("a stop request ends the survey cleanly with its outputs written") {
   CHECK(s.keyframes > 5);
   CHECK(std::filesystem::exists(dir / "summary.json"));
   CHECK(eval::readTumTrajectory(dir / "trajectory_ggo.tum").size() == s.keyframes);
+}
+
+TEST_CASE("a keyframe cloud merges the scans taken since the previous keyframe") {
+  auto keyframeCloudSize = [](int accumulate_scans) {
+    tslam::test::TempDir dir;
+    Config config = shortRing();
+    config.sim.duration_s = 8.0;
+    config.pipeline.accumulate_scans = accumulate_scans;
+    SurveyOptions options;
+    options.out_dir = dir.path();
+    runSimulatedSurvey(config, options);
+    // Keyframe 3 is taken while cruising, ~7 scans after keyframe 2.
+    return tslam::registration::readCloud(dir / "keyframes" / "kf_000003.ply").cloud.size();
+  };
+  const std::size_t single = keyframeCloudSize(1), merged = keyframeCloudSize(8);
+  INFO("points: single scan " << single << ", merged " << merged);
+  CHECK(merged > 3 * single / 2);  // voxel-sampled: ~1.9x measured
 }

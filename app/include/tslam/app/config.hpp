@@ -9,8 +9,8 @@
 #include "tslam/app/pipeline_config.hpp"
 #include "tslam/estimation/odometry.hpp"
 #include "tslam/graph/graph_config.hpp"
-#include "tslam/hal/log/log_config.hpp"
 #include "tslam/hal/devices/backends.hpp"
+#include "tslam/hal/log/log_config.hpp"
 #include "tslam/hal/sim/sim_config.hpp"
 #include "tslam/registration/registration_config.hpp"
 
@@ -25,24 +25,28 @@ struct RunConfig {
   std::uint64_t seed = 1;
 };
 
+// The registration module's generic defaults, tuned for what the survey
+// robot sees (app/src/config_registration.cpp says why).
+registration::RegistrationConfig surveyRegistrationDefaults();
+
 struct Config {
   RunConfig run;
   BackendsConfig backends;
   PipelineConfig pipeline;
   hal::sim::SimConfig sim;
   estimation::EstimationConfig estimation;
-  registration::RegistrationConfig registration;  // section added by config_registration.cpp
-  graph::GraphConfig graph;                       // section added by config_graph.cpp
-  hal::log::LogConfig log;                        // section added by config_log.cpp
+  registration::RegistrationConfig registration = surveyRegistrationDefaults();  // config_registration.cpp
+  graph::GraphConfig graph;                                                      // section added by config_graph.cpp
+  hal::log::LogConfig log;                                                       // section added by config_log.cpp
 };
 
-void describe(ConfigVisitor& v, hal::sim::SimConfig& config);  // app/src/config_sim.cpp
-void describe(ConfigVisitor& v, estimation::EstimationConfig& config);  // app/src/config_estimation.cpp
-void describe(ConfigVisitor& v, PipelineConfig& config);  // app/src/config_pipeline.cpp
+void describe(ConfigVisitor& v, hal::sim::SimConfig& config);               // app/src/config_sim.cpp
+void describe(ConfigVisitor& v, estimation::EstimationConfig& config);      // app/src/config_estimation.cpp
+void describe(ConfigVisitor& v, PipelineConfig& config);                    // app/src/config_pipeline.cpp
 void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/src/config_registration.cpp
-void describe(ConfigVisitor& v, graph::GraphConfig& config);  // app/src/config_graph.cpp
-void describe(ConfigVisitor& v, hal::log::LogConfig& config);  // app/src/config_log.cpp
-void describe(ConfigVisitor& v, BackendsConfig& config);  // app/src/config_backends.cpp
+void describe(ConfigVisitor& v, graph::GraphConfig& config);                // app/src/config_graph.cpp
+void describe(ConfigVisitor& v, hal::log::LogConfig& config);               // app/src/config_log.cpp
+void describe(ConfigVisitor& v, BackendsConfig& config);                    // app/src/config_backends.cpp
 void describe(ConfigVisitor& v, Config& config);
 
 // Parses YAML text; `source` names it in error messages (usually the path).

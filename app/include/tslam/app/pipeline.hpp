@@ -100,6 +100,11 @@ class Pipeline {
     std::optional<hal::LidarScan> scan;
     std::optional<hal::RgbdFrame> frame;
   };
+  // A deskewed scan in its robot frame, waiting to be merged into the next keyframe's cloud.
+  struct RecentScan {
+    Eigen::Isometry3d T_odom_robot;
+    registration::PointCloud cloud_robot;
+  };
   struct Match {
     registration::RegistrationResult result;
     Matrix6d prior_information = Matrix6d::Zero();
@@ -109,10 +114,13 @@ class Pipeline {
   void processCloud(const Cloud& cloud);
   void addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf);
   registration::PointCloud toRobotFrame(const Cloud& cloud);
+  void keepForAccumulation(const Cloud& cloud, const Eigen::Isometry3d& T_odom_robot);
+  registration::PointCloud withRecentScans(const registration::PointCloud& cloud_robot,
+                                           const Eigen::Isometry3d& T_odom_robot);
   Match matchWithPrior(const registration::PreparedCloud& source, const registration::PreparedCloud& target,
                        const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const;
   SmsVerdict judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const;
-  Matrix6d edgeInformation(const Match& match, bool use_match) const;
+  Matrix6d edgeInformation(const Match& match, bool use_match, const Matrix6d& information_degenerate) const;
   void addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance);
   void matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud);
   void optimise(const graph::LmOptions& options);
@@ -131,6 +139,7 @@ class Pipeline {
   DoorAnchoring doors_;
 
   std::deque<Cloud> pending_;
+  std::deque<RecentScan> recent_scans_;
   std::vector<KeyframeRecord> keyframes_;
   std::vector<hal::RadiationReading> radiation_;
   std::shared_ptr<const registration::PreparedCloud> previous_cloud_;

@@ -95,6 +95,12 @@ struct PipelineConfig {
   ExtrinsicConfig lidar_extrinsic{{0.25, 0.0, 0.75}, {0.0, 0.0, -90.0}};
   ExtrinsicConfig camera_extrinsic{{0.35, 0.0, 0.55}, {-90.0, 0.0, -90.0}};
   int camera_pixel_stride = 4;  // back-project every Nth pixel of the depth image
+  // A keyframe's LIDAR cloud merges its own scan with up to this many - 1
+  // scans taken since the previous keyframe, placed by the EKF increments.
+  // A single VLP-16 sweep is 16 rings: far from the sensor the rings are
+  // lines, whose normals are arbitrary and bias point-to-plane ICP; the
+  // robot's motion between sweeps fills the gaps between rings. 1: one scan.
+  int accumulate_scans = 8;
   KeyframeConfig keyframes;
   FaultToleranceConfig fault_tolerance;
   DegeneracyConfig degeneracy;
