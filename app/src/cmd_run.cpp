@@ -5,12 +5,14 @@
 #include <atomic>
 #include <csignal>
 #include <iostream>
+#include <thread>
 
 #include "commands.hpp"
 #include "tslam/app/config.hpp"
 #include "tslam/app/export/export_run.hpp"
 #include "tslam/app/field_log.hpp"
 #include "tslam/app/survey.hpp"
+#include "tslam/hal/devices/backends.hpp"
 
 namespace tslam::app::cli {
 
@@ -72,6 +74,35 @@ void exportResults(const std::filesystem::path& run_dir) {
   }
 }
 
+// On the robot: the live devices the backends section names. A stop request
+// (Ctrl-C, SIGTERM) ends reading; what is queued is still processed.
+SurveySummary runLiveSurvey(const Config& config, const SurveyOptions& options) {
+  std::unique_ptr<hal::devices::DeviceSource> source;
+  try {
+    source = hal::devices::makeDeviceSource(config.backends);
+  } catch (const std::exception& e) {
+    throw CommandFailure(std::string("backends: ") + e.what());
+  }
+  std::jthread stop_watch([&source](std::stop_token token) {
+    while (!token.stop_requested() && !g_stop_requested.load())
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (g_stop_requested.load()) source->finish();
+  });
+  SurveyInput input;
+  input.name = "live";
+  input.source = source.get();
+  input.expected_duration_s = config.run.duration_s;
+  SurveyOptions live = options;
+  live.stop = nullptr;  // the source ends itself after finish(), so queued data is not lost
+  return runSurvey(config, input, live);
+}
+
+SurveySummary runConfiguredSurvey(const Config& config, const std::string& replay, const SurveyOptions& options) {
+  if (!replay.empty()) return runReplaySurvey(config, replay, options);
+  if (hal::devices::usesDevices(config.backends)) return runLiveSurvey(config, options);
+  return runSimulatedSurvey(config, options);
+}
+
 }  // namespace
 
 void addRunCommand(CLI::App& app) {
@@ -101,8 +132,7 @@ void addRunCommand(CLI::App& app) {
     options.stop = &g_stop_requested;
     if (!args->quiet && isatty(STDERR_FILENO)) options.progress = printProgress;
     const auto recorder = startRunLog(config, args->replay, options);  // log.enabled: records through options.tap
-    const SurveySummary summary =
-        args->replay.empty() ? runSimulatedSurvey(config, options) : runReplaySurvey(config, args->replay, options);
+    const SurveySummary summary = runConfiguredSurvey(config, args->replay, options);
     std::cout << formatSummary(summary);
     if (recorder) {
       recorder->close();
