@@ -53,7 +53,9 @@ void describe(ConfigVisitor& v, DoorConfig& c) {
   v.field("bin_m", c.bin_m, "depth histogram bin", Range::positive());
   v.field("min_coverage", c.min_coverage, "fraction of the band a door wall covers", Range::between(0, 1));
   v.field("min_points", c.min_points, "points on a door wall", Range::atLeast(1));
-  v.field("association_gate_m", c.association_gate_m, "predicted vs known door position gate", Range::positive());
+  v.field("association_gate_m", c.association_gate_m,
+          "predicted vs known door position gate (metres); the nearest door must also be unambiguous",
+          Range::positive());
   v.field("track_tolerance_m", c.track_tolerance_m, "consecutive detections must agree this well", Range::positive());
   v.field("confirmations", c.confirmations, "consecutive consistent detections before anchoring", Range::atLeast(1));
   v.field("sigma_along_m", c.sigma_along_m, "anchor sigma along the tunnel", Range::positive());

@@ -1,6 +1,7 @@
 #include "tslam/app/door_anchoring.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace tslam::app {
@@ -22,18 +23,27 @@ Matrix6d priorInformation(double sigma_x_m, double sigma_y_m, double sigma_z_m, 
 DoorAnchoring::DoorAnchoring(std::vector<KnownDoor> doors, const DoorConfig& config)
     : doors_(std::move(doors)), config_(config), anchored_(doors_.size(), false) {}
 
+// The nearest known door within the gate, and only if it is unambiguous:
+// the runner-up must be at least twice as far. A wide gate then survives
+// the drift of a long stretch, and a detection between two doors is refused.
 std::optional<std::size_t> DoorAnchoring::associate(const Eigen::Isometry3d& T_world_door_seen) const {
   std::optional<std::size_t> best;
-  double best_distance = config_.association_gate_m;
+  double best_distance = std::numeric_limits<double>::infinity();
+  double runner_up = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < doors_.size(); ++i) {
-    const double d = (doors_[i].T_world_door.translation() - T_world_door_seen.translation()).head<2>().norm();
     // The wall's normal must be parallel to the known door's (either way round).
     const double cos_angle = std::abs(doors_[i].T_world_door.linear().col(0).dot(T_world_door_seen.linear().col(0)));
-    if (d < best_distance && cos_angle > std::cos(30 * kDegToRad)) {
+    if (cos_angle <= std::cos(30 * kDegToRad)) continue;
+    const double d = (doors_[i].T_world_door.translation() - T_world_door_seen.translation()).head<2>().norm();
+    if (d < best_distance) {
+      runner_up = best_distance;
       best_distance = d;
       best = i;
+    } else {
+      runner_up = std::min(runner_up, d);
     }
   }
+  if (!best || best_distance >= config_.association_gate_m || runner_up < 2.0 * best_distance) return std::nullopt;
   return best;
 }
 

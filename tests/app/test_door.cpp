@@ -103,6 +103,17 @@ TEST_CASE("a false detection far from every known door is rejected and never anc
   CHECK(anchoring.stats().anchored == 0);
 }
 
+TEST_CASE("a detection about as close to two known doors is ambiguous and rejected") {
+  DoorConfig config;
+  DoorAnchoring anchoring(doorsAt({100.0, 160.0}), config);
+  // Seen at 130..131: 30 m from both doors, within the gate of each.
+  for (double x = 122; x < 124; x += 1) CHECK_FALSE(anchoring.update(observationAt(8.0), robotAt(x)));
+  CHECK(anchoring.stats().rejected == 2);
+  // Near the first door the association is clear again.
+  CHECK_FALSE(anchoring.update(observationAt(8.0), robotAt(95.0)));
+  CHECK(anchoring.stats().associated == 1);
+}
+
 TEST_CASE("inconsistent detections near a known door are not confirmed") {
   DoorConfig config;
   DoorAnchoring anchoring(doorsAt({100.0}), config);

@@ -66,13 +66,16 @@ struct DoorConfig {
   double half_width_m = 1.6;  // half the lateral band searched (robot frame)
   double min_height_m = 0.3;  // vertical band searched, above the robot base
   double max_height_m = 2.9;
-  double bin_m = 0.1;                // depth histogram bin
-  double min_coverage = 0.55;        // fraction of the lateral band the wall must cover
-  int min_points = 40;               // points on the wall
-  double association_gate_m = 25.0;  // predicted vs known door position
-  double track_tolerance_m = 0.5;    // consecutive detections must agree this well
-  int confirmations = 2;             // consecutive consistent detections before anchoring
-  double sigma_along_m = 0.05;       // anchor's standard deviations
+  double bin_m = 0.1;          // depth histogram bin
+  double min_coverage = 0.55;  // fraction of the lateral band the wall must cover
+  int min_points = 40;         // points on the wall
+  // Predicted vs known door position; the nearest door must also be
+  // unambiguous (the next one at least twice as far). Wide, because the
+  // drift since the last door (tens of metres over a kilometre) must fit.
+  double association_gate_m = 150.0;
+  double track_tolerance_m = 0.5;  // consecutive detections must agree this well
+  int confirmations = 2;           // consecutive consistent detections before anchoring
+  double sigma_along_m = 0.05;     // anchor's standard deviations
   double sigma_across_m = 0.15;
   double sigma_vertical_m = 0.5;
   double sigma_yaw_deg = 1.0;
