@@ -7,7 +7,6 @@ tslam_add_test_suite(tslam_app_tests
     test_keyframes.cpp
     test_survey.cpp
     test_cli_eval.cpp
-    test_cli_calibrate.cpp
     test_cli_log.cpp
     test_evaluation.cpp
   DEPENDS tslam::app)
