@@ -21,6 +21,7 @@ tslam_add_module(app
     src/config_pipeline.cpp
     src/config_registration.cpp
     src/survey.cpp
+    src/carmen_survey.cpp
     src/sim_files.cpp
     src/scan_to_cloud.cpp
     src/config_sim.cpp

@@ -8,10 +8,12 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "tslam/app/carmen_survey.hpp"
 #include "tslam/app/config.hpp"
 #include "tslam/app/export/export_run.hpp"
 #include "tslam/app/field_log.hpp"
 #include "tslam/app/survey.hpp"
+#include "tslam/hal/carmen/carmen_log.hpp"
 #include "tslam/hal/devices/backends.hpp"
 
 namespace tslam::app::cli {
@@ -38,6 +40,7 @@ struct RunArgs {
   std::string out_dir;
   std::string world;
   std::string replay;
+  std::string carmen;
   double duration_s = -1;
   bool quiet = false;
   bool no_export = false;
@@ -97,8 +100,15 @@ SurveySummary runLiveSurvey(const Config& config, const SurveyOptions& options) 
   return runSurvey(config, input, live);
 }
 
-SurveySummary runConfiguredSurvey(const Config& config, const std::string& replay, const SurveyOptions& options) {
-  if (!replay.empty()) return runReplaySurvey(config, replay, options);
+SurveySummary runConfiguredSurvey(const Config& config, const RunArgs& args, const SurveyOptions& options) {
+  if (!args.replay.empty()) return runReplaySurvey(config, args.replay, options);
+  if (!args.carmen.empty()) {
+    try {
+      return runCarmenSurvey(config, args.carmen, options);
+    } catch (const hal::carmen::CarmenLogError& e) {
+      throw CommandFailure(std::string("CARMEN log: ") + e.what());
+    }
+  }
   if (hal::devices::usesDevices(config.backends)) return runLiveSurvey(config, options);
   return runSimulatedSurvey(config, options);
 }
@@ -120,6 +130,10 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--replay", args->replay, "run on a field log (the replay backend) instead of the simulator")
       ->type_name("FILE.mcap")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--carmen", args->carmen, "run on a CARMEN laser log (.clf or .clf.bz2): odometry + front laser")
+      ->type_name("LOG")
+      ->check(CLI::ExistingFile)
+      ->excludes("--replay");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
   cmd->add_flag("--no-export", args->no_export,
                 "skip `tunnelslam export` (radiation map, plots, report.html) at the end");
@@ -132,7 +146,7 @@ void addRunCommand(CLI::App& app) {
     options.stop = &g_stop_requested;
     if (!args->quiet && isatty(STDERR_FILENO)) options.progress = printProgress;
     const auto recorder = startRunLog(config, args->replay, options);  // log.enabled: records through options.tap
-    const SurveySummary summary = runConfiguredSurvey(config, args->replay, options);
+    const SurveySummary summary = runConfiguredSurvey(config, *args, options);
     std::cout << formatSummary(summary);
     if (recorder) {
       recorder->close();
