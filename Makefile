@@ -5,7 +5,13 @@ PRESET ?= dev
 JOBS ?= $(shell nproc)
 DEMO_ARGS ?=
 
-.PHONY: deps build demo test asan format clean
+# The robot PC's aarch64 build, its tests under qemu-aarch64 and the
+# native/cross comparison (docs/deployment.md); not part of `make test`.
+CROSS_BUILD ?= build/cross-aarch64
+NATIVE_BUILD ?= build/$(PRESET)
+CROSS_TIMEOUT ?= 600
+
+.PHONY: deps build demo test asan format clean cross-deps cross-build cross-test
 
 deps:
 	toolchains/install-deps.sh
@@ -24,6 +30,19 @@ test: build
 
 asan:
 	$(MAKE) test PRESET=asan
+
+cross-deps:
+	toolchains/install-deps.sh --cross aarch64
+
+cross-build: cross-deps
+	cmake --preset cross-aarch64 -B $(CROSS_BUILD)
+	cmake --build $(CROSS_BUILD) -j $(JOBS)
+
+cross-test: cross-build
+	cmake --preset $(PRESET) -B $(NATIVE_BUILD)
+	cmake --build $(NATIVE_BUILD) -j $(JOBS) --target tunnelslam
+	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(JOBS) --timeout $(CROSS_TIMEOUT)
+	toolchains/compare-native-cross.sh $(NATIVE_BUILD)/app/tunnelslam $(CROSS_BUILD)/app/tunnelslam
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
