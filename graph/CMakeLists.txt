@@ -5,6 +5,7 @@ tslam_add_module(graph
     src/initialisation.cpp
     src/lm_solver.cpp
     src/neighbour_search.cpp
+    src/ordering.cpp
     src/pose_graph.cpp
     src/residuals.cpp
     src/robust_kernel.cpp
@@ -22,4 +23,13 @@ if(TSLAM_CHOLMOD_INCLUDE_DIR AND TSLAM_CHOLMOD_LIBRARY)
   message(STATUS "graph: sparse Cholesky = CHOLMOD supernodal (${TSLAM_CHOLMOD_LIBRARY})")
 else()
   message(STATUS "graph: sparse Cholesky = Eigen SimplicialLDLT (CHOLMOD not found)")
+endif()
+
+# Optional: SuiteSparse's AMD as a second candidate ordering (ordering.hpp).
+find_path(TSLAM_AMD_INCLUDE_DIR amd.h PATH_SUFFIXES suitesparse)
+find_library(TSLAM_AMD_LIBRARY amd)
+if(TSLAM_AMD_INCLUDE_DIR AND TSLAM_AMD_LIBRARY)
+  target_include_directories(tslam_graph SYSTEM PRIVATE ${TSLAM_AMD_INCLUDE_DIR})
+  target_link_libraries(tslam_graph PRIVATE ${TSLAM_AMD_LIBRARY})
+  target_compile_definitions(tslam_graph PRIVATE TSLAM_HAVE_SUITESPARSE_AMD)
 endif()

@@ -1,14 +1,15 @@
 // Sparse Levenberg-Marquardt on the pose-graph manifold: block-sparse
-// normal equations, sparse Cholesky (sparse_cholesky.hpp) on a block AMD ordering,
+// normal equations, sparse Cholesky (sparse_cholesky.hpp) on a block fill-reducing
+// ordering (ordering.hpp),
 // Nielsen's damping update (Madsen, Nielsen & Tingleff, "Methods for
 // non-linear least squares problems", 2004, eq. 2.21).
-#include <Eigen/OrderingMethods>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
 
+#include "ordering.hpp"
 #include "solver_cache.hpp"
 #include "tslam/graph/residuals.hpp"
 
@@ -66,25 +67,18 @@ std::vector<VertexId> gaugeVertices(const PoseGraph& g, const Cache& c) {
   return gauge;
 }
 
-// Block AMD over the free vertices: positions[v] for each free vertex index.
-void amdPositions(const std::vector<int>& free_vertices, const Cache& c, std::vector<int>& position) {
-  const int nb = static_cast<int>(free_vertices.size());
+// Fill-reducing block ordering of the free vertices: position[v] for each
+// free vertex index.
+void orderPositions(const std::vector<int>& free_vertices, const Cache& c, std::vector<int>& position) {
+  detail::BlockPattern pattern;
+  pattern.blocks = static_cast<int>(free_vertices.size());
   std::vector<int> local(position.size(), -1);
-  for (int k = 0; k < nb; ++k) local[free_vertices[k]] = k;
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(nb + 2 * c.edge_i.size());
-  for (int k = 0; k < nb; ++k) entries.emplace_back(k, k, 1.0);
-  for (std::size_t e = 0; e < c.edge_i.size(); ++e) {
-    const int a = local[c.edge_i[e]], b = local[c.edge_j[e]];
-    if (a < 0 || b < 0) continue;
-    entries.emplace_back(a, b, 1.0);
-    entries.emplace_back(b, a, 1.0);
-  }
-  Eigen::SparseMatrix<double> pattern(nb, nb);
-  pattern.setFromTriplets(entries.begin(), entries.end());
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> perm;
-  Eigen::AMDOrdering<int>()(pattern, perm);  // perm.indices()[new] = old
-  for (int k = 0; k < nb; ++k) position[free_vertices[perm.indices()[k]]] = k;
+  for (int k = 0; k < pattern.blocks; ++k) local[free_vertices[k]] = k;
+  pattern.pairs.reserve(c.edge_i.size());
+  for (std::size_t e = 0; e < c.edge_i.size(); ++e)
+    if (const int a = local[c.edge_i[e]], b = local[c.edge_j[e]]; a >= 0 && b >= 0) pattern.pairs.emplace_back(a, b);
+  const std::vector<int> order = detail::fillReducingOrdering(pattern);  // order[new] = old
+  for (int k = 0; k < pattern.blocks; ++k) position[free_vertices[order[k]]] = k;
 }
 
 // Keeps the order of vertices already placed, appends new free ones.
@@ -127,7 +121,7 @@ bool updateStructure(const PoseGraph& g, Cache& c, const LmOptions& options, boo
     appendPositions(held, c.position);
   } else {
     std::fill(c.position.begin(), c.position.end(), -1);
-    amdPositions(free_vertices, c, c.position);
+    orderPositions(free_vertices, c, c.position);
     c.vertices_at_full_ordering = n;
   }
   std::vector<std::pair<int, int>> pairs;

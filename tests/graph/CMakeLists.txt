@@ -3,9 +3,12 @@ tslam_add_test_suite(tslam_graph_tests
     test_g2o_io.cpp
     test_initialisation.cpp
     test_neighbour_search.cpp
+    test_ordering.cpp
     test_pose_graph.cpp
     test_residuals.cpp
   DEPENDS tslam::graph)
+# test_ordering.cpp reads the solver's internal ordering header.
+target_include_directories(tslam_graph_tests PRIVATE ${PROJECT_SOURCE_DIR}/graph/src)
 
 # Benchmarks (not run by CTest). Ceres is an optional peer, never a product dependency.
 find_package(Ceres QUIET)

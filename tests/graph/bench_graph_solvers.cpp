@@ -1,8 +1,10 @@
-// tslam_graph_bench_solvers [DATA_DIR]: our sparse LM against Ceres (when
+// tslam_graph_bench_solvers [DATA_DIR [DATASET.g2o ...]]: our sparse LM against Ceres (when
 // built with it) on the public pose-graph benchmarks, in the same run, from
 // the same initial estimate with the same residual (g2o convention); then
 // SE-Sync's objective F at our solution against the published F*; then the
-// false-loop-closure robustness experiment. Prints tables; not a unit test.
+// false-loop-closure robustness experiment. Named datasets restrict every
+// table to them. Prints tables; not a unit test.
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -65,12 +67,18 @@ const std::vector<std::string> kDatasets{"intel.g2o",
                                          "parking-garage.g2o",
                                          "sphere_bignoise_vertex3.g2o"};
 
+std::vector<std::string> only_datasets;  // from the command line; empty: all
+
+bool wanted(const std::string& name) {
+  return only_datasets.empty() || std::find(only_datasets.begin(), only_datasets.end(), name) != only_datasets.end();
+}
+
 void compareWithCeres(const fs::path& dir) {
   std::printf("\n== chi2 (g2o convention) and process CPU time, from the file's initial estimate ==\n");
   std::printf("%-28s %6s %6s %12s | %14s %4s %11s | %14s %4s %12s | %9s %10s\n", "dataset", "V", "E", "chi2 init",
               "ours chi2", "it", "ours cpu ms", "ceres chi2", "it", "ceres cpu ms", "cpu ratio", "chi2 rel");
   for (const std::string& name : kDatasets) {
-    if (!fs::exists(dir / name)) continue;
+    if (!wanted(name) || !fs::exists(dir / name)) continue;
     const G2oFile file = readG2o(dir / name);
     PoseGraph ours = file.graph;
     const double start = cpuMs();
@@ -97,7 +105,7 @@ void compareWithSesync(const fs::path& data) {
   std::printf("%-22s %10s | %12s %10s %8s | %12s %10s %8s\n", "dataset", "F*", "F (file)", "rel", "cpu ms",
               "F (chordal)", "rel", "cpu ms");
   for (const auto& [name, F_star] : optima) {
-    if (!fs::exists(data / "posegraph" / name)) continue;
+    if (!wanted(name) || !fs::exists(data / "posegraph" / name)) continue;
     const G2oFile file = readG2o(data / "posegraph" / name);
     std::printf("%-22s %10.4g |", name.c_str(), F_star);
     for (bool chordal : {false, true}) {
@@ -149,7 +157,7 @@ void robustness(const fs::path& dir) {
   std::printf("%-22s %6s | %-8s %10s %10s %8s\n", "dataset", "false", "kernel", "RMS", "max", "cpu ms");
   for (const std::string& name : {std::string("intel.g2o"), std::string("manhattan.g2o"), std::string("sphere2500.g2o"),
                                   std::string("parking-garage.g2o")}) {
-    if (!fs::exists(dir / name)) continue;
+    if (!wanted(name) || !fs::exists(dir / name)) continue;
     const G2oFile file = readG2o(dir / name);
     PoseGraph clean = file.graph;
     clean.setFixed(clean.vertices().front().id, true);
@@ -175,6 +183,7 @@ void robustness(const fs::path& dir) {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const fs::path data = dataDir(argc, argv);
+  for (int k = 2; k < argc; ++k) only_datasets.emplace_back(argv[k]);
   if (!fs::exists(data / "posegraph")) {
     std::fprintf(stderr, "no pose-graph data under %s (give DATA_DIR or set TSLAM_DATA_DIR)\n", data.c_str());
     return 1;
