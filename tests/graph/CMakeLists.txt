@@ -6,6 +6,7 @@ tslam_add_test_suite(tslam_graph_tests
     test_ordering.cpp
     test_pose_graph.cpp
     test_residuals.cpp
+    test_sesync.cpp
   DEPENDS tslam::graph)
 # test_ordering.cpp reads the solver's internal ordering header.
 target_include_directories(tslam_graph_tests PRIVATE ${PROJECT_SOURCE_DIR}/graph/src)

@@ -1,4 +1,5 @@
-// tslam_graph_bench_solvers [DATA_DIR [DATASET.g2o ...]]: our sparse LM against Ceres (when
+// tslam_graph_bench_solvers [DATA_DIR [--section=ceres|sesync|robust]
+// [--repeat=N] [DATASET.g2o ...]]: our sparse LM against Ceres (when
 // built with it) on the public pose-graph benchmarks, in the same run, from
 // the same initial estimate with the same residual (g2o convention); then
 // SE-Sync's objective F at our solution against the published F*; then the
@@ -68,29 +69,46 @@ const std::vector<std::string> kDatasets{"intel.g2o",
                                          "sphere_bignoise_vertex3.g2o"};
 
 std::vector<std::string> only_datasets;  // from the command line; empty: all
+std::string only_section;                // from the command line; empty: all
+int repeats = 1;                         // solver timings: best of this many, alternating ours / Ceres
 
 bool wanted(const std::string& name) {
   return only_datasets.empty() || std::find(only_datasets.begin(), only_datasets.end(), name) != only_datasets.end();
 }
 
 void compareWithCeres(const fs::path& dir) {
-  std::printf("\n== chi2 (g2o convention) and process CPU time, from the file's initial estimate ==\n");
+  std::printf(
+      "\n== chi2 (g2o convention) and process CPU time (best of %d, alternating), from the file's initial "
+      "estimate ==\n",
+      repeats);
   std::printf("%-28s %6s %6s %12s | %14s %4s %11s | %14s %4s %12s | %9s %10s\n", "dataset", "V", "E", "chi2 init",
               "ours chi2", "it", "ours cpu ms", "ceres chi2", "it", "ceres cpu ms", "cpu ratio", "chi2 rel");
   for (const std::string& name : kDatasets) {
     if (!wanted(name) || !fs::exists(dir / name)) continue;
     const G2oFile file = readG2o(dir / name);
-    PoseGraph ours = file.graph;
-    const double start = cpuMs();
-    const OptimizeSummary s = ours.optimize();
-    const double ours_ms = cpuMs() - start;
+    PoseGraph ours;
+    OptimizeSummary s;
+    double ours_ms = 1e300;
+#ifdef TSLAM_HAVE_CERES
+    PoseGraph peer;
+    CeresResult c;
+    double ceres_ms = 1e300;
+#endif
+    for (int r = 0; r < repeats; ++r) {
+      ours = file.graph;
+      const double start = cpuMs();
+      s = ours.optimize();
+      ours_ms = std::min(ours_ms, cpuMs() - start);
+#ifdef TSLAM_HAVE_CERES
+      peer = file.graph;
+      const double ceres_start = cpuMs();
+      c = solveWithCeres(peer, s.gauge_fixed);
+      ceres_ms = std::min(ceres_ms, cpuMs() - ceres_start);
+#endif
+    }
     std::printf("%-28s %6zu %6zu %12.6g | %14.8g %4d %11.1f |", name.c_str(), ours.vertices().size(),
                 ours.edges().size(), s.chi2_initial, s.chi2_final, s.iterations, ours_ms);
 #ifdef TSLAM_HAVE_CERES
-    PoseGraph peer = file.graph;
-    const double ceres_start = cpuMs();
-    const CeresResult c = solveWithCeres(peer, s.gauge_fixed);
-    const double ceres_ms = cpuMs() - ceres_start;
     std::printf(" %14.8g %4d %12.1f | %9.3f %10.2e\n", peer.chi2(), c.iterations, ceres_ms, ours_ms / ceres_ms,
                 (s.chi2_final - peer.chi2()) / peer.chi2());
 #else
@@ -166,8 +184,9 @@ void robustness(const fs::path& dir) {
     PoseGraph corrupted = withFalseLoopClosures(file.graph, rng);
     corrupted.setFixed(corrupted.vertices().front().id, true);
     for (const auto& [label, kernel] :
-         {std::pair{"none", RobustKernel{}}, std::pair{"dcs", RobustKernel{KernelType::kDcs, 1.0}},
-          std::pair{"cauchy", RobustKernel{KernelType::kCauchy, 1.0}}}) {
+         {std::pair{"none", RobustKernel{}}, std::pair{"dcs 1", RobustKernel{KernelType::kDcs, 1.0}},
+          std::pair{"dcs 30", RobustKernel{KernelType::kDcs, 30.0}},
+          std::pair{"cauchy 1", RobustKernel{KernelType::kCauchy, 1.0}}}) {
       PoseGraph g = corrupted;
       g.setKernel(EdgeKind::kLoopClosure, kernel);
       const OptimizeSummary s = g.optimize();
@@ -183,15 +202,23 @@ void robustness(const fs::path& dir) {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const fs::path data = dataDir(argc, argv);
-  for (int k = 2; k < argc; ++k) only_datasets.emplace_back(argv[k]);
+  for (int k = 2; k < argc; ++k) {
+    const std::string arg = argv[k];
+    if (arg.rfind("--section=", 0) == 0)
+      only_section = arg.substr(10);
+    else if (arg.rfind("--repeat=", 0) == 0)
+      repeats = std::max(1, std::stoi(arg.substr(9)));
+    else
+      only_datasets.push_back(arg);
+  }
   if (!fs::exists(data / "posegraph")) {
     std::fprintf(stderr, "no pose-graph data under %s (give DATA_DIR or set TSLAM_DATA_DIR)\n", data.c_str());
     return 1;
   }
   try {
-    compareWithCeres(data / "posegraph");
-    compareWithSesync(data);
-    robustness(data / "posegraph");
+    if (only_section.empty() || only_section == "ceres") compareWithCeres(data / "posegraph");
+    if (only_section.empty() || only_section == "sesync") compareWithSesync(data);
+    if (only_section.empty() || only_section == "robust") robustness(data / "posegraph");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
