@@ -5,6 +5,7 @@ tslam_add_module(estimation
     src/ekf.cpp
     src/visual_odometry.cpp
     src/odometry.cpp
+    src/odometry_pose.cpp
     src/calibration/hand_eye.cpp
     src/calibration/tracker_model.cpp
   DEPENDS tslam::hal Eigen3::Eigen

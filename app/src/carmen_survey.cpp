@@ -1,15 +1,210 @@
 #include "tslam/app/carmen_survey.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "tslam/app/evaluation.hpp"
+#include "tslam/app/map_image.hpp"
 #include "tslam/hal/carmen/carmen_source.hpp"
 
 namespace tslam::app {
 
-SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options) {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+ExtrinsicConfig toExtrinsic(const Eigen::Isometry3d& T) {
+  const Eigen::Vector3d ypr = T.linear().eulerAngles(2, 1, 0);  // R = Rz(yaw) Ry(pitch) Rx(roll)
+  ExtrinsicConfig e;
+  e.xyz_m = {T.translation().x(), T.translation().y(), T.translation().z()};
+  e.rpy_deg = {ypr[2] * kRadToDeg, ypr[1] * kRadToDeg, ypr[0] * kRadToDeg};
+  return e;
+}
+
+// The log's odometry at a time: the scan line's own (FLASER odom_x/y/theta,
+// ROBOTLASER robot pose), else ODOM lines interpolated, else the nearest one.
+Eigen::Isometry3d odometryAt(const hal::carmen::LogContents& log, const hal::carmen::LaserRecord& record) {
+  if (record.odom_robot) return hal::carmen::toIsometry(*record.odom_robot);
+  const auto& odom = log.odometry;
+  if (odom.empty()) return Eigen::Isometry3d::Identity();
+  const auto after = std::lower_bound(odom.begin(), odom.end(), record.stamp,
+                                      [](const hal::carmen::OdometryRecord& r, hal::Time t) { return r.stamp < t; });
+  if (after == odom.begin()) return hal::carmen::toIsometry(after->odom_robot);
+  if (after == odom.end()) return hal::carmen::toIsometry(odom.back().odom_robot);
+  const auto before = std::prev(after);
+  const double span = hal::toSeconds(after->stamp - before->stamp);
+  const double fraction = span > 0 ? hal::toSeconds(record.stamp - before->stamp) / span : 0.0;
+  return eval::interpolate(hal::carmen::toIsometry(before->odom_robot), hal::carmen::toIsometry(after->odom_robot),
+                           fraction);
+}
+
+// The scans the pipeline saw (the source's laser, in stamp order).
+std::vector<OdometryScan> scansOf(const hal::carmen::LogContents& log, const hal::carmen::CarmenSourceConfig& config) {
+  std::vector<OdometryScan> scans;
+  for (const auto& record : log.lasers) {
+    if (record.slot != config.laser) continue;
+    scans.push_back({hal::carmen::toLidarScan(record, config), odometryAt(log, record)});
+  }
+  std::stable_sort(scans.begin(), scans.end(),
+                   [](const OdometryScan& a, const OdometryScan& b) { return a.scan.stamp < b.scan.stamp; });
+  // Equal stamps: the source serves both, the pipeline makes at most one a keyframe; keep the first.
+  scans.erase(std::unique(scans.begin(), scans.end(),
+                          [](const OdometryScan& a, const OdometryScan& b) { return a.scan.stamp == b.scan.stamp; }),
+              scans.end());
+  return scans;
+}
+
+ScanPlacementConfig placementConfig(const Config& config, const Eigen::Isometry3d& T_robot_laser) {
+  ScanPlacementConfig c;
+  c.registration = config.registration;
+  const auto& ft = config.pipeline.fault_tolerance;
+  c.registration.sampling.near_m = ft.range_filter ? ft.near_m : 0.0;
+  c.registration.sampling.far_m = ft.range_filter ? ft.far_m : std::numeric_limits<double>::infinity();
+  c.T_robot_sensor = T_robot_laser;
+  c.min_fitness = ft.min_fitness;
+  c.max_disagreement_m = ft.max_ekf_disagreement_m;
+  c.max_disagreement_deg = ft.max_ekf_disagreement_deg;
+  return c;
+}
+
+void writeMap(const std::filesystem::path& path, const std::vector<OdometryScan>& scans,
+              const std::vector<Eigen::Isometry3d>& T_world_robot, const Eigen::Isometry3d& T_robot_laser) {
+  MapImageBuilder builder;
+  for (std::size_t i = 0; i < scans.size(); ++i) builder.addScan(T_world_robot[i] * T_robot_laser, scans[i].scan);
+  writeMapImage(path, builder.render());
+}
+
+void writeCarmenReport(const std::filesystem::path& path, const hal::carmen::CarmenSource& source,
+                       const ScanPlacementStats& placed) {
+  const auto& log = source.log();
+  nlohmann::json j;
+  j["log"] = log.path.string();
+  j["lines"] = log.lines;
+  j["scans"] = source.scanCount();
+  j["odometry_poses"] = source.odometryCount();
+  j["odometry_from_laser_lines"] = source.odometryFromLaserLines();
+  j["extrinsic_mismatches"] = source.extrinsicMismatches();
+  j["reordered_lines"] = source.reorderedLines();
+  j["truncated"] = log.truncated;
+  j["bad_lines"] = nlohmann::json::array();
+  for (const auto& bad : log.bad_lines) j["bad_lines"].push_back({{"line", bad.line}, {"reason", bad.reason}});
+  const Eigen::Isometry3d& T = source.T_robot_laser();
+  j["T_robot_laser"] = {{"x", T.translation().x()},
+                        {"y", T.translation().y()},
+                        {"yaw_deg", std::atan2(T.linear()(1, 0), T.linear()(0, 0)) * kRadToDeg}};
+  j["scan_poses"] = {{"keyframes", placed.keyframes},
+                     {"matched", placed.matched},
+                     {"odometry", placed.odometry},
+                     {"outside_keyframes", placed.outside}};
+  std::ofstream out(path);
+  out << std::setw(2) << j << "\n";
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+// A log the pipeline cannot run on is an error, not an empty run.
+void requireReplayable(const hal::carmen::CarmenSource& source) {
+  const auto& log = source.log();
+  const std::string truncated = log.truncated ? " (" + log.bad_lines.back().reason + ")" : "";
+  if (source.scanCount() == 0)
+    throw hal::carmen::CarmenLogError(log.path.string() + ": no front laser scans (FLASER, ROBOTLASER1, RAWLASER1) in " +
+                                      std::to_string(log.lines) + " lines" + truncated);
+  if (source.odometryCount() < 2)
+    throw hal::carmen::CarmenLogError(log.path.string() +
+                                      ": no odometry (ODOM lines, or odometry in the laser lines)" + truncated);
+}
+
+}  // namespace
+
+Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
+  auto& p = config.pipeline;
+  p.cloud_source = "lidar";
+  p.deskew = false;  // CARMEN scans carry no per-point times
+  p.lidar_extrinsic = toExtrinsic(T_robot_laser);
+  p.accumulate_scans = 1;  // a 2D scan is dense along its line: one scan per keyframe
+  p.keyframes = {0.5, 10.0, 0.0};
+  p.doors.enabled = false;
+  auto& ft = p.fault_tolerance;
+  ft.near_m = 0.05;
+  ft.far_m = 50.0;
+  ft.max_ekf_disagreement_m = 0.5;
+  ft.max_ekf_disagreement_deg = 10.0;
+  ft.edge_sigma_floor_m = 0.02;
+  // Wheel odometry of these robots: a few percent of the distance, degrees per metre in yaw.
+  p.degeneracy.odom_sigma_per_m = 0.05;
+  p.degeneracy.odom_sigma_deg_per_m = 2.0;
+  p.gravity_prior = true;
+  p.gravity_prior_sigma_floor_deg = 0.1;
+
+  auto& r = config.registration;
+  r.method = "icp";
+  r.sampling.voxel_m = 0.05;
+  r.sampling.remove_floor = false;
+  r.normals.planar = true;
+  r.normals.k_neighbours = 10;
+  r.normals.radius_m = 0.5;
+  r.normals.min_neighbours = 4;
+  r.icp.max_correspondence_distance_m = 0.3;
+  r.icp.kernel_scale_m = 0.05;
+  r.icp.residual_sigma_m = 0.02;
+
+  auto& g = config.graph.neighbours;
+  g.k = 5;
+  g.radius_m = 5.0;
+
+  // No IMU: the EKF runs on the odometry poses alone; the start is level and
+  // the planar odometry keeps it so (its out-of-plane doubt is tiny).
+  auto& e = config.estimation;
+  e.ekf.initial_attitude_sigma_rad = 1e-4;
+  e.odometry_pose.out_of_plane_sigma_m = 1e-4;
+  e.odometry_pose.out_of_plane_sigma_rad = 1e-5;
+  return config;
+}
+
+SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options,
+                              CarmenOutputs* outputs) {
   hal::carmen::CarmenSource source(log);
+  requireReplayable(source);
+  const Config planar = planarDefaults(config, source.T_robot_laser());
   SurveyInput input;
   input.name = log.string();
   input.source = &source;
-  return runSurvey(config, input, options);
+  if (!source.log().lasers.empty())
+    input.expected_duration_s = hal::toSeconds(source.log().lasers.back().stamp - source.log().lasers.front().stamp);
+  SurveySummary summary = runSurvey(planar, input, options);
+
+  CarmenOutputs out;
+  out.trajectory = options.out_dir / "trajectory_ggo.tum";
+  out.keyframe_trajectory = options.out_dir / "trajectory_ggo_keyframes.tum";
+  out.map_image = options.out_dir / "map.png";
+  out.odometry_map_image = options.out_dir / "map_odometry.png";
+  const eval::Trajectory keyframes = eval::readTumTrajectory(out.trajectory);
+  const std::vector<OdometryScan> scans = scansOf(source.log(), hal::carmen::CarmenSourceConfig{});
+  if (!keyframes.empty()) {
+    eval::writeTumTrajectory(out.keyframe_trajectory, keyframes);
+    const auto placed = placeScans(scans, keyframes, placementConfig(planar, source.T_robot_laser()), &out.scans);
+    eval::Trajectory dense;
+    std::vector<Eigen::Isometry3d> T_world_robot, T_world_robot_odometry;
+    // Raw odometry drawn from the first keyframe on, for comparison.
+    std::size_t first = 0;
+    while (placed[first].placement != ScanPlacement::keyframe) ++first;
+    const Eigen::Isometry3d T_world_odom = placed[first].T_world_robot * scans[first].T_odom_robot.inverse();
+    for (std::size_t i = 0; i < placed.size(); ++i) {
+      dense.push_back({placed[i].stamp, placed[i].T_world_robot});
+      T_world_robot.push_back(placed[i].T_world_robot);
+      T_world_robot_odometry.push_back(T_world_odom * scans[i].T_odom_robot);
+    }
+    eval::writeTumTrajectory(out.trajectory, dense);
+    writeMap(out.map_image, scans, T_world_robot, source.T_robot_laser());
+    writeMap(out.odometry_map_image, scans, T_world_robot_odometry, source.T_robot_laser());
+  }
+  writeCarmenReport(options.out_dir / "carmen.json", source, out.scans);
+  if (outputs) *outputs = out;
+  return summary;
 }
 
 }  // namespace tslam::app

@@ -45,6 +45,8 @@ void describe(ConfigVisitor& v, est::EkfConfig& c) {
   v.section("gyro", "IMU angular rate", [&] { describe(v, c.gyro); });
   v.section("gravity", "IMU gravity direction (roll, pitch)", [&] { describe(v, c.gravity); });
   v.section("vo", "visual odometry increments (differential)", [&] { describe(v, c.vo); });
+  v.section("odometry", "odometry-pose increments of a base controller (differential)",
+            [&] { describe(v, c.odometry); });
   v.field("gyro_noise_rad_s", c.gyro_noise_rad_s, "gyro white noise per sample", Range::positive());
   v.field("gyro_bias_walk_rad_s2", c.gyro_bias_walk_rad_s2, "gyro bias random walk (rad/s per sqrt s)",
           Range::atLeast(0));
@@ -113,12 +115,28 @@ void describe(ConfigVisitor& v, est::VoConfig& c) {
           Range::atLeast(1));
 }
 
+void describe(ConfigVisitor& v, est::OdometryPoseConfig& c) {
+  v.field("translation_sigma_m", c.translation_sigma_m, "floor of an increment's x, y noise", Range::positive());
+  v.field("translation_sigma_per_m", c.translation_sigma_per_m, "x, y noise per metre driven", Range::atLeast(0));
+  v.field("rotation_sigma_rad", c.rotation_sigma_rad, "floor of an increment's yaw noise", Range::positive());
+  v.field("rotation_sigma_per_rad", c.rotation_sigma_per_rad, "yaw noise per radian turned", Range::atLeast(0));
+  v.field("rotation_sigma_rad_per_m", c.rotation_sigma_rad_per_m, "yaw noise per metre driven", Range::atLeast(0));
+  v.field("out_of_plane_sigma_m", c.out_of_plane_sigma_m, "doubt on an increment's z being what the odometry says",
+          Range::positive());
+  v.field("out_of_plane_sigma_rad", c.out_of_plane_sigma_rad,
+          "doubt on an increment's roll and pitch being what the odometry says", Range::positive());
+  v.field("max_interval_s", c.max_interval_s, "longer gaps between odometry poses restart the differencing",
+          Range::positive());
+}
+
 }  // namespace
 
 void describe(ConfigVisitor& v, est::EstimationConfig& c) {
   v.section("kinematics", "encoder ticks to body velocity", [&] { describe(v, c.kinematics); });
   v.section("ekf", "the filter: sensors used, noises, gates, timeouts, windows", [&] { describe(v, c.ekf); });
   v.section("vo", "visual odometry on RGB-D frames", [&] { describe(v, c.vo); });
+  v.section("odometry_pose", "odometry poses of a base controller (CARMEN ODOM) to increments",
+            [&] { describe(v, c.odometry_pose); });
 }
 
 }  // namespace tslam::app

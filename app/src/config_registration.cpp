@@ -43,6 +43,8 @@ void describe(ConfigVisitor& v, r::NormalConfig& c) {
   v.field("viewpoint", viewpoint, 3, "normals are flipped to face this point of the cloud's frame (the sensor)");
   c.viewpoint = Eigen::Vector3d(viewpoint[0], viewpoint[1], viewpoint[2]).cast<float>();
   v.field("threads", c.threads, "worker threads (the result does not depend on it)", Range::atLeast(1));
+  v.field("planar", c.planar,
+          "a planar scanner's cloud (points in the frame's x-y plane): normals from the 2D line of the neighbours");
 }
 
 void describe(ConfigVisitor& v, r::IcpConfig& c) {

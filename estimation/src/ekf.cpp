@@ -34,7 +34,7 @@ struct State {
   std::optional<hal::Time> window_start;
 };
 
-using Measurement = std::variant<WheelVelocity, hal::ImuSample, VoIncrement>;
+using Measurement = std::variant<WheelVelocity, hal::ImuSample, VoIncrement, OdometryIncrement>;
 
 // Outcomes of the (up to two) sensors one measurement feeds.
 struct Outcomes {
@@ -124,6 +124,7 @@ const char* toString(SensorId id) noexcept {
     case SensorId::gyro: return "gyro";
     case SensorId::gravity: return "gravity";
     case SensorId::vo: return "vo";
+    case SensorId::odometry: return "odometry";
   }
   return "?";
 }
@@ -165,9 +166,9 @@ struct Ekf::Impl {
   std::deque<Entry> entries;            // time-ordered
   std::vector<PoseEstimate> new_poses;
   std::array<SensorStatus, kSensorCount> status{};
-  // Newest stamp received per stream (wheel, imu, vo): each stream's own
-  // stamps must increase.
-  std::array<std::optional<hal::Time>, 3> last_stream_stamp{};
+  // Newest stamp received per stream (wheel, imu, vo, odometry): each
+  // stream's own stamps must increase.
+  std::array<std::optional<hal::Time>, 4> last_stream_stamp{};
   std::uint64_t refiltered = 0;
 
   Impl(EkfConfig c, const Eigen::Isometry3d& T_odom_robot_start) : config(std::move(c)) {
@@ -198,6 +199,7 @@ struct Ekf::Impl {
       case SensorId::wheel: return config.wheel;
       case SensorId::gyro: return config.gyro;
       case SensorId::gravity: return config.gravity;
+      case SensorId::odometry: return config.odometry;
       case SensorId::vo: break;
     }
     return config.vo;
@@ -297,6 +299,16 @@ struct Ekf::Impl {
                            config.gravity.gate_chi2);
   }
 
+  // A measured mean body twist (v, w) over an interval.
+  static UpdateResult updateTwist(State& s, const Vector6d& twist, const Matrix6d& noise, double gate_chi2) {
+    Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
+    H.block<3, 3>(0, kV).setIdentity();
+    H.block<3, 3>(3, kW).setIdentity();
+    Vector6d residual;
+    residual << twist.head<3>() - s.v, twist.tail<3>() - s.w;
+    return kalmanUpdate<6>(s, residual, H, noise, gate_chi2);
+  }
+
   // Differential VO: Log(T_r1_r2) / dt is the mean body twist (v, w).
   UpdateResult updateVo(State& s, const VoIncrement& m) const {
     const double dt = hal::toSeconds(m.stamp - m.stamp_from);
@@ -304,12 +316,14 @@ struct Ekf::Impl {
     const Matrix6d Ad = adjointSE3(T_robot_camera);
     const Vector6d twist = logSE3(T_r1_r2) / dt;
     const Matrix6d noise = Ad * m.covariance * Ad.transpose() * (config.vo_covariance_scale / (dt * dt));
-    Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
-    H.block<3, 3>(0, kV).setIdentity();
-    H.block<3, 3>(3, kW).setIdentity();
-    Vector6d residual;
-    residual << twist.head<3>() - s.v, twist.tail<3>() - s.w;
-    return kalmanUpdate<6>(s, residual, H, noise, config.vo.gate_chi2);
+    return updateTwist(s, twist, noise, config.vo.gate_chi2);
+  }
+
+  // Differential odometry pose, as VO but already in the robot frame.
+  UpdateResult updateOdometry(State& s, const OdometryIncrement& m) const {
+    const double dt = hal::toSeconds(m.stamp - m.stamp_from);
+    const Vector6d twist = logSE3(m.T_from_to_robot) / dt;
+    return updateTwist(s, twist, Matrix6d(m.covariance / (dt * dt)), config.odometry.gate_chi2);
   }
 
   // Predicts to the measurement's time and applies it. `reported` is the
@@ -333,6 +347,8 @@ struct Ekf::Impl {
       reported = config.gyro.enabled ? gyro : gravity;
     } else if (const auto* vo = std::get_if<VoIncrement>(&m)) {
       reported = run(0, SensorId::vo, [&] { return updateVo(s, *vo); });
+    } else if (const auto* odometry = std::get_if<OdometryIncrement>(&m)) {
+      reported = run(0, SensorId::odometry, [&] { return updateOdometry(s, *odometry); });
     }
     return o;
   }
@@ -446,6 +462,18 @@ UpdateResult Ekf::addVo(const VoIncrement& m) {
                          m.stamp == m.stamp_from ? "vo: zero-length interval between the two frames"
                                                  : "vo: interval ends before it starts");
   return impl_->add(m, 2, SensorId::vo);
+}
+
+UpdateResult Ekf::addOdometry(const OdometryIncrement& m) {
+  if (!m.T_from_to_robot.matrix().allFinite() || !allFinite(m.covariance))
+    return impl_->reject(SensorId::odometry, Outcome::invalid, "odometry: NaN or infinite motion or covariance");
+  if ((m.covariance.diagonal().array() <= 0).any())
+    return impl_->reject(SensorId::odometry, Outcome::invalid, "odometry: covariance diagonal not positive");
+  if (m.stamp <= m.stamp_from)
+    return impl_->reject(SensorId::odometry, Outcome::invalid,
+                         m.stamp == m.stamp_from ? "odometry: zero-length interval between the two poses"
+                                                 : "odometry: interval ends before it starts");
+  return impl_->add(m, 3, SensorId::odometry);
 }
 
 std::optional<hal::Time> Ekf::oldestTime() const {

@@ -3,7 +3,11 @@
 namespace tslam::estimation {
 
 Odometry::Odometry(EstimationConfig config, Eigen::Isometry3d T_odom_robot_start)
-    : config_(std::move(config)), wheels_(config_.kinematics), vo_(config_.vo), ekf_(config_.ekf, T_odom_robot_start) {}
+    : config_(std::move(config)),
+      wheels_(config_.kinematics),
+      vo_(config_.vo),
+      odometry_poses_(config_.odometry_pose),
+      ekf_(config_.ekf, T_odom_robot_start) {}
 
 ProcessResult Odometry::process(const hal::SensorMessage& message) {
   ProcessResult r;
@@ -17,6 +21,13 @@ ProcessResult Odometry::process(const hal::SensorMessage& message) {
     r.update = ekf_.addWheel(*w.velocity);
   } else if (const auto* imu = std::get_if<hal::ImuSample>(&message)) {
     r.update = ekf_.addImu(*imu);
+  } else if (const auto* pose = std::get_if<hal::OdometryPose>(&message)) {
+    const OdometryPoseResult d = odometry_poses_.update(*pose);
+    if (!d.increment) {
+      r.reason = d.rejection.empty() ? "first odometry pose: reference for the next increment" : d.rejection;
+      return r;
+    }
+    r.update = ekf_.addOdometry(*d.increment);
   } else if (const auto* frame = std::get_if<hal::RgbdFrame>(&message)) {
     if (!config_.ekf.vo.enabled) {
       r.reason = "visual odometry disabled";

@@ -41,6 +41,28 @@ LocalPlane fitPlane(const std::vector<Eigen::Vector3f>& points, const std::vecto
   return plane;
 }
 
+// planar: PCA of the neighbours' x-y only; the normal across their line, in the plane.
+LocalPlane fitLineInPlane(const std::vector<Eigen::Vector3f>& points,
+                          const std::vector<KdTree::Neighbour>& neighbours) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& nb : neighbours) mean += points[nb.index].head<2>().cast<double>();
+  mean /= static_cast<double>(neighbours.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& nb : neighbours) {
+    const Eigen::Vector2d d = points[nb.index].head<2>().cast<double>() - mean;
+    cov.noalias() += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;
+  eig.computeDirect(cov);
+  const Eigen::Vector2d l = eig.eigenvalues();  // ascending
+  LocalPlane plane;
+  if (!(l[1] > 0.0)) return plane;
+  const Eigen::Vector2d n = eig.eigenvectors().col(0).normalized();
+  plane.normal = Eigen::Vector3f(static_cast<float>(n.x()), static_cast<float>(n.y()), 0.0f);
+  plane.planarity = static_cast<float>((l[1] - l[0]) / l[1]);
+  return plane;
+}
+
 void findNeighbours(const KdTree& tree, const Eigen::Vector3f& query, const NormalConfig& config,
                     std::vector<KdTree::Neighbour>& out) {
   const auto k = static_cast<std::size_t>(std::max(config.k_neighbours, 1));
@@ -63,7 +85,7 @@ void estimateNormals(const KdTree& tree, const NormalConfig& config, std::vector
     for (std::size_t i = begin; i < end; ++i) {
       findNeighbours(tree, points[i], config, neighbours);
       if (neighbours.size() < min_neighbours) continue;
-      LocalPlane plane = fitPlane(points, neighbours);
+      LocalPlane plane = config.planar ? fitLineInPlane(points, neighbours) : fitPlane(points, neighbours);
       if (plane.normal.dot(config.viewpoint - points[i]) < 0.0f) plane.normal = -plane.normal;
       normals[i] = plane.normal;
       planarity[i] = plane.planarity;

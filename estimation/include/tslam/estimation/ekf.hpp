@@ -27,6 +27,12 @@
 //   vo      -> v_robot, w_robot                   (differential: the relative
 //              pose between two frames, divided by their interval, is the
 //              mean body twist over it — robot_localization's "differential")
+//   odometry -> v_robot, w_robot                  (differential, as vo: the
+//              increment between two poses a base controller integrated,
+//              CARMEN ODOM or nav_msgs/Odometry; odometry_pose.hpp)
+// Without an IMU (a logged 2D laser robot) the filter runs on wheel or
+// odometry-pose measurements alone: the prediction needs no IMU, and roll
+// and pitch are then held by the platform's "no tilt rate" measurements.
 //
 // Out of order: every processed measurement and the posterior after it are
 // kept for max(reorder_window_s, pose_window_s); a measurement older than
@@ -62,10 +68,11 @@ struct SensorUse {
 };
 
 struct EkfConfig {
-  SensorUse wheel{true, 22.46, 0.5};    // dim 6
-  SensorUse gyro{true, 16.27, 0.1};     // dim 3
-  SensorUse gravity{true, 16.27, 0.5};  // dim 3
-  SensorUse vo{true, 22.46, 2.0};       // dim 6
+  SensorUse wheel{true, 22.46, 0.5};     // dim 6
+  SensorUse gyro{true, 16.27, 0.1};      // dim 3
+  SensorUse gravity{true, 16.27, 0.5};   // dim 3
+  SensorUse vo{true, 22.46, 2.0};        // dim 6
+  SensorUse odometry{true, 22.46, 0.5};  // dim 6 (pose increments of a base controller)
 
   // IMU noise (the IMU's data sheet): white noise densities.
   double gyro_noise_rad_s = 0.005;      // per sample, each axis
@@ -125,6 +132,15 @@ struct PoseEstimate {
   Eigen::Vector3d w_robot = Eigen::Vector3d::Zero();  // rad/s, robot frame
 };
 
+// Relative motion of the robot between two odometry poses of its base
+// controller (robot frame); odometry_pose.hpp makes these from hal::OdometryPose.
+struct OdometryIncrement {
+  hal::Time stamp_from{};
+  hal::Time stamp{};                                                  // the later pose: the measurement's time
+  Eigen::Isometry3d T_from_to_robot = Eigen::Isometry3d::Identity();  // robot(from) <- robot(to)
+  Matrix6d covariance = Matrix6d::Identity();                         // right perturbation, (translation, rotation)
+};
+
 // Relative motion from visual odometry between two camera frames.
 struct VoIncrement {
   hal::Time stamp_from{};
@@ -133,8 +149,8 @@ struct VoIncrement {
   Matrix6d covariance = Matrix6d::Identity();                          // right perturbation, (translation, rotation)
 };
 
-enum class SensorId : std::uint8_t { wheel, gyro, gravity, vo };
-inline constexpr std::size_t kSensorCount = 4;
+enum class SensorId : std::uint8_t { wheel, gyro, gravity, vo, odometry };
+inline constexpr std::size_t kSensorCount = 5;
 const char* toString(SensorId id) noexcept;
 
 enum class Outcome : std::uint8_t {
@@ -176,6 +192,7 @@ class Ekf {
   UpdateResult addWheel(const WheelVelocity& wheel);
   UpdateResult addImu(const hal::ImuSample& imu);  // gyro, then gravity
   UpdateResult addVo(const VoIncrement& vo);
+  UpdateResult addOdometry(const OdometryIncrement& odometry);
 
   // Pose at any time in [oldestTime(), newestTime() + max_extrapolation_s],
   // interpolated between posteriors (or predicted past the newest).

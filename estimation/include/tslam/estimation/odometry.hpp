@@ -1,13 +1,14 @@
 #pragma once
 // The estimation stage as the pipeline sees it: feed every sensor message,
 // ask for the pose at any recent time. Owns the wheel kinematics, the
-// visual odometry and the EKF; messages of other streams are ignored.
+// visual odometry, the odometry-pose differencing and the EKF; messages of other streams are ignored.
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "tslam/estimation/ekf.hpp"
 #include "tslam/estimation/kinematics.hpp"
+#include "tslam/estimation/odometry_pose.hpp"
 #include "tslam/estimation/visual_odometry.hpp"
 #include "tslam/hal/source.hpp"
 
@@ -17,11 +18,12 @@ struct EstimationConfig {
   KinematicsConfig kinematics;
   EkfConfig ekf;
   VoConfig vo;
+  OdometryPoseConfig odometry_pose;
 };
 
 struct ProcessResult {
   bool used = false;    // the message fed the filter
-  std::string stream;   // "encoders", "imu", "camera", or another (ignored)
+  std::string stream;   // "encoders", "imu", "camera", "odometry", or another (ignored)
   UpdateResult update;  // the filter's verdict, when the message reached it
   std::string reason;   // why it did not (first encoder message, VO no estimate, bad input)
 };
@@ -40,6 +42,7 @@ class Odometry {
   EstimationConfig config_;
   WheelOdometry wheels_;
   VisualOdometry vo_;
+  OdometryPoseDifferencer odometry_poses_;
   Ekf ekf_;
   VoResult last_vo_;
 };

@@ -18,6 +18,13 @@ struct NormalConfig {
   int min_neighbours = 5;  // fewer neighbours: no normal, planarity 0 (never matched as target)
   Eigen::Vector3f viewpoint{0.0f, 0.0f, 0.0f};  // normals are flipped to face this point (the sensor)
   int threads = 1;                              // worker threads; the result does not depend on it
+  // A planar scanner's cloud (all points in the x-y plane of the cloud's
+  // frame): a 3D neighbourhood covariance is then degenerate (zero along z,
+  // so every wall "normal" would be the z axis). Planar fits the line of the
+  // neighbours in x-y instead: the normal is in the plane, across the wall,
+  // and planarity is the straightness (l_max - l_min) / l_max of the 2D
+  // covariance (1 on a straight wall, 0 on a round blob).
+  bool planar = false;
 };
 
 struct PrepareTiming {
