@@ -33,6 +33,12 @@ tslam_add_module(app
     src/map_image.cpp
     src/field_log.cpp
     src/config_log.cpp
+    src/config_service.cpp
+    src/sd_notify.cpp
+    src/self_test.cpp
+    src/status_blink.cpp
+    src/resume.cpp
+    src/service.cpp
   DEPENDS tslam::hal tslam::estimation tslam::registration tslam::graph tslam::opencv
   PRIVATE_DEPENDS yaml-cpp nlohmann_json::nlohmann_json)
 
@@ -54,3 +60,9 @@ target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/genera
 target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)
 tslam_set_warnings(tunnelslam)
 install(TARGETS tunnelslam RUNTIME DESTINATION bin)
+
+# The onboard service (docs/deployment.md): a systemd unit with the watchdog.
+include(GNUInstallDirs)
+set(TSLAM_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING "where `cmake --install` puts tunnelslam.service")
+configure_file(systemd/tunnelslam.service.in ${CMAKE_CURRENT_BINARY_DIR}/tunnelslam.service @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tunnelslam.service DESTINATION ${TSLAM_SYSTEMD_UNIT_DIR})

@@ -12,6 +12,8 @@
 #include "tslam/app/config.hpp"
 #include "tslam/app/export/export_run.hpp"
 #include "tslam/app/field_log.hpp"
+#include "tslam/app/resume.hpp"
+#include "tslam/app/service.hpp"
 #include "tslam/app/survey.hpp"
 #include "tslam/hal/carmen/carmen_log.hpp"
 #include "tslam/hal/devices/backends.hpp"
@@ -44,6 +46,8 @@ struct RunArgs {
   double duration_s = -1;
   bool quiet = false;
   bool no_export = false;
+  bool self_test = false;
+  bool resume = false;
 };
 
 Config configFor(const RunArgs& args) {
@@ -77,30 +81,29 @@ void exportResults(const std::filesystem::path& run_dir) {
   }
 }
 
-// On the robot: the live devices the backends section names. A stop request
-// (Ctrl-C, SIGTERM) ends reading; what is queued is still processed.
-SurveySummary runLiveSurvey(const Config& config, const SurveyOptions& options) {
-  std::unique_ptr<hal::devices::DeviceSource> source;
+std::unique_ptr<hal::devices::DeviceSource> openLiveDevices(const Config& config) {
+  if (!hal::devices::usesDevices(config.backends)) return nullptr;
   try {
-    source = hal::devices::makeDeviceSource(config.backends);
+    return hal::devices::makeDeviceSource(config.backends);
   } catch (const std::exception& e) {
     throw CommandFailure(std::string("backends: ") + e.what());
   }
-  std::jthread stop_watch([&source](std::stop_token token) {
-    while (!token.stop_requested() && !g_stop_requested.load())
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    if (g_stop_requested.load()) source->finish();
-  });
+}
+
+// On the robot: the live devices the backends section names. A stop request
+// (Ctrl-C, SIGTERM) ends reading; what is queued is still processed.
+SurveySummary runLiveSurvey(const Config& config, hal::devices::DeviceSource& source, const SurveyOptions& options) {
   SurveyInput input;
   input.name = "live";
-  input.source = source.get();
+  input.source = &source;
   input.expected_duration_s = config.run.duration_s;
   SurveyOptions live = options;
   live.stop = nullptr;  // the source ends itself after finish(), so queued data is not lost
   return runSurvey(config, input, live);
 }
 
-SurveySummary runConfiguredSurvey(const Config& config, const RunArgs& args, const SurveyOptions& options) {
+SurveySummary runConfiguredSurvey(const Config& config, const RunArgs& args, hal::devices::DeviceSource* live,
+                                  const SurveyOptions& options) {
   if (!args.replay.empty()) return runReplaySurvey(config, args.replay, options);
   if (!args.carmen.empty()) {
     try {
@@ -109,8 +112,70 @@ SurveySummary runConfiguredSurvey(const Config& config, const RunArgs& args, con
       throw CommandFailure(std::string("CARMEN log: ") + e.what());
     }
   }
-  if (hal::devices::usesDevices(config.backends)) return runLiveSurvey(config, options);
+  if (live) return runLiveSurvey(config, *live, options);
   return runSimulatedSurvey(config, options);
+}
+
+// --resume: an interrupted survey in the output folder continues from its checkpoint.
+std::optional<Checkpoint> resumeFrom(const std::filesystem::path& out_dir) {
+  try {
+    auto checkpoint = prepareResume(out_dir);
+    if (checkpoint)
+      std::cout << "resuming segment " << checkpoint->segment << " of " << out_dir.string() << " at t "
+                << hal::toSeconds(checkpoint->stamp) << " s, from (" << checkpoint->T_world_robot.translation().x()
+                << ", " << checkpoint->T_world_robot.translation().y() << ") m\n";
+    return checkpoint;
+  } catch (const std::exception& e) {
+    throw CommandFailure(std::string("--resume: ") + e.what());
+  }
+}
+
+// Waits for a stop request (or the end of the run): then STOPPING=1, and a
+// live source stops reading (what is queued is still processed).
+std::jthread watchStop(service::OnboardService& onboard, hal::devices::DeviceSource* live) {
+  return std::jthread([&onboard, live](std::stop_token token) {
+    while (!token.stop_requested() && !g_stop_requested.load())
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (!g_stop_requested.load()) return;
+    onboard.stopping("stop requested: finishing the keyframe, optimising, writing the outputs");
+    if (live) live->finish();
+  });
+}
+
+void runCommand(const RunArgs& args) {
+  Config config = configFor(args);
+  std::signal(SIGINT, onStopSignal);
+  std::signal(SIGTERM, onStopSignal);
+  SurveyOptions options;
+  options.out_dir = config.run.out_dir;
+  options.stop = &g_stop_requested;
+  if (!args.quiet && isatty(STDERR_FILENO)) options.progress = printProgress;
+  if (args.resume) options.resume = resumeFrom(options.out_dir);
+
+  auto onboard = service::OnboardService::fromEnvironment(config.service, std::cerr);
+  const auto live = args.replay.empty() && args.carmen.empty() ? openLiveDevices(config) : nullptr;
+  options.skip_to_checkpoint = live == nullptr;  // a log or the simulator starts again from its beginning
+  if (args.self_test) {
+    const auto report = onboard.selfTest(config, live.get(), std::cout);
+    if (const auto* failure = report.firstFailure())
+      throw CommandFailure("self-test failed: " + failure->name + ": " + failure->detail);
+  }
+  options.heartbeat = [&onboard, source = live.get()] { onboard.heartbeat(source); };
+  const auto recorder = startRunLog(config, args.replay, options);  // log.enabled: records through options.tap
+  onboard.started(options.resume ? "surveying (resumed)" : "surveying");
+  SurveySummary summary;
+  {
+    const std::jthread stop_watch = watchStop(onboard, live.get());
+    summary = runConfiguredSurvey(config, args, live.get(), options);
+  }
+  onboard.stopping("writing the outputs");
+  std::cout << formatSummary(summary);
+  if (recorder) {
+    recorder->close();
+    std::cout << formatRecorderStats(recorder->stats());
+  }
+  if (!args.no_export) exportResults(options.out_dir);
+  std::cout << "outputs in " << options.out_dir.string() << "/\n";
 }
 
 }  // namespace
@@ -137,24 +202,18 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
   cmd->add_flag("--no-export", args->no_export,
                 "skip `tunnelslam export` (radiation map, plots, report.html) at the end");
-  cmd->callback([args] {
-    Config config = configFor(*args);
-    std::signal(SIGINT, onStopSignal);
-    std::signal(SIGTERM, onStopSignal);
-    SurveyOptions options;
-    options.out_dir = config.run.out_dir;
-    options.stop = &g_stop_requested;
-    if (!args->quiet && isatty(STDERR_FILENO)) options.progress = printProgress;
-    const auto recorder = startRunLog(config, args->replay, options);  // log.enabled: records through options.tap
-    const SurveySummary summary = runConfiguredSurvey(config, *args, options);
-    std::cout << formatSummary(summary);
-    if (recorder) {
-      recorder->close();
-      std::cout << formatRecorderStats(recorder->stats());
-    }
-    if (!args->no_export) exportResults(options.out_dir);
-    std::cout << "outputs in " << options.out_dir.string() << "/\n";
-  });
+  cmd->add_flag("--self-test", args->self_test,
+                "check the configuration, disk, clock and every configured device first; exit 1 if one fails");
+  cmd->add_flag("--resume", args->resume,
+                "continue an interrupted survey in the output folder from its checkpoint (resume.json)");
+  cmd->add_flag_callback(
+      "--service",
+      [args] {
+        args->self_test = true;
+        args->resume = true;
+      },
+      "the onboard service: --self-test --resume (systemd: READY, WATCHDOG, STOPPING; docs/deployment.md)");
+  cmd->callback([args] { runCommand(*args); });
 }
 
 }  // namespace tslam::app::cli

@@ -24,6 +24,7 @@ void describe(ConfigVisitor& v, Config& c) {
   v.section("pipeline", "the SLAM flow: keyframes, fault tolerance, degeneracy, doors", [&] { describe(v, c.pipeline); });
   v.section("registration", "scan matching: sampling, normals, ICP", [&] { describe(v, c.registration); });
   v.section("log", "field log: recording every sensor stream to disk (MCAP)", [&] { describe(v, c.log); });
+  v.section("service", "onboard service: self-test, status LED, watchdog, resume", [&] { describe(v, c.service); });
 }
 
 }  // namespace tslam::app

@@ -130,6 +130,30 @@ void writeResults(const std::filesystem::path& dir, const Pipeline& pipeline, co
   std::ofstream(dir / "config.yaml") << toYaml(config);
 }
 
+// The resume checkpoint: the last keyframe's optimised pose, with the graph
+// and the optimised trajectory so far (a crash after it loses nothing before it).
+Checkpoint checkpointOf(const Pipeline& pipeline, int segment, double distance_before_m) {
+  Checkpoint c;
+  c.segment = segment;
+  c.keyframes = pipeline.keyframes().size();
+  if (pipeline.keyframes().empty()) return c;
+  const auto& last = pipeline.keyframes().back();
+  c.stamp = last.stamp;
+  c.T_world_robot = pipeline.graph().estimate(last.id);
+  c.distance_m = distance_before_m + last.distance_m;
+  for (const auto& kf : pipeline.keyframes())
+    if (!kf.door_id.empty()) c.last_door = kf.door_id;
+  return c;
+}
+
+void writeCheckpointFiles(const std::filesystem::path& dir, const Pipeline& pipeline, const Checkpoint& checkpoint) {
+  eval::Trajectory ggo;
+  for (const auto& kf : pipeline.keyframes()) ggo.push_back({kf.stamp, pipeline.graph().estimate(kf.id)});
+  eval::writeTumTrajectory(dir / "trajectory_ggo.tum", ggo);
+  graph::writeG2o(dir / "graph.g2o", graphForExport(pipeline.graph()));
+  writeCheckpoint(checkpointPath(dir), checkpoint);
+}
+
 double pathLength(const graph::PoseGraph& graph) {
   double length = 0.0;
   const auto& v = graph.vertices();
@@ -156,13 +180,17 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   summary.source = input.name;
 
   PipelineSetup setup = pipelineSetup(config);
-  setup.T_world_start = input.T_world_start;
+  setup.T_world_start = options.resume ? options.resume->T_world_robot : input.T_world_start;
   setup.doors = input.doors;
   setup.keyframe_folder = options.out_dir / "keyframes";
   Pipeline pipeline(std::move(setup));
+  const int segment = options.resume ? options.resume->segment + 1 : 0;
+  const double distance_before_m = options.resume ? options.resume->distance_m : 0.0;
+  const double checkpoint_interval_s = config.service.checkpoint_interval_s;
 
   std::optional<hal::Time> first, last;
   double next_progress = 0.0;
+  double next_checkpoint_s = checkpoint_interval_s;
   for (;;) {
     if (options.stop && options.stop->load()) {
       summary.stopped_early = true;
@@ -172,17 +200,23 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
     auto message = input.source->next();
     summary.source_s += secondsSince(source_start);
     if (!message) break;
-    if (options.tap) options.tap(*message);
     const hal::Time stamp = hal::stampOf(*message);
+    if (options.resume && options.skip_to_checkpoint && stamp <= options.resume->stamp) continue;
+    if (options.tap) options.tap(*message);
     if (!first) first = stamp;
     last = stamp;
     const auto start = Clock::now();
     pipeline.process(*message);
     summary.processing_s += secondsSince(start);
+    if (options.heartbeat) options.heartbeat();
     const double elapsed_s = hal::toSeconds(stamp - *first);
     if (options.progress && input.expected_duration_s > 0 && elapsed_s >= next_progress) {
       options.progress(std::min(1.0, elapsed_s / input.expected_duration_s));
       next_progress += input.expected_duration_s / 200;
+    }
+    if (checkpoint_interval_s > 0 && elapsed_s >= next_checkpoint_s && !pipeline.keyframes().empty()) {
+      writeCheckpointFiles(options.out_dir, pipeline, checkpointOf(pipeline, segment, distance_before_m));
+      next_checkpoint_s += checkpoint_interval_s;
     }
   }
   const auto finish_start = Clock::now();
@@ -191,6 +225,13 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   if (options.progress) options.progress(1.0);
 
   writeResults(options.out_dir, pipeline, config);
+  if (checkpoint_interval_s > 0 && !pipeline.keyframes().empty()) {
+    Checkpoint final_checkpoint = checkpointOf(pipeline, segment, distance_before_m);
+    final_checkpoint.complete = !summary.stopped_early;
+    writeCheckpoint(checkpointPath(options.out_dir), final_checkpoint);
+  }
+  if (options.resume) writeSurveyTrajectory(options.out_dir);
+  summary.segment = segment;
   summary.duration_s = first ? hal::toSeconds(*last - *first) : 0.0;
   summary.distance_m = pathLength(pipeline.graph());
   summary.keyframes = pipeline.keyframes().size();
@@ -253,6 +294,7 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
   j["realtime_factor"] = s.realtime_factor;
   j["peak_rss_mib"] = s.peak_rss_mib;
   j["stopped_early"] = s.stopped_early;
+  j["segment"] = s.segment;
   j["health"] = nlohmann::json::object();
   for (const auto& h : s.health)
     j["health"][h.stream] = {{"state", hal::toString(h.health.state)}, {"reason", h.health.reason}};
@@ -276,7 +318,8 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
 std::string formatSummary(const SurveySummary& s) {
   std::ostringstream o;
   o << std::fixed << std::setprecision(2);
-  o << "survey " << s.source << (s.stopped_early ? " (stopped early)" : "") << "\n";
+  o << "survey " << s.source << (s.stopped_early ? " (stopped early)" : "")
+    << (s.segment > 0 ? " (resumed, segment " + std::to_string(s.segment) + ")" : "") << "\n";
   o << "  distance        " << s.distance_m << " m over " << s.duration_s << " s\n";
   o << "  keyframes       " << s.keyframes << ", edges " << s.edges << " (" << s.pipeline.neighbour_edges
     << " neighbour, " << s.loop_closures << " loop closures)\n";

@@ -7,6 +7,7 @@
 
 #include "tslam/app/config_schema.hpp"
 #include "tslam/app/pipeline_config.hpp"
+#include "tslam/app/service_config.hpp"
 #include "tslam/estimation/odometry.hpp"
 #include "tslam/graph/graph_config.hpp"
 #include "tslam/hal/devices/backends.hpp"
@@ -38,6 +39,7 @@ struct Config {
   registration::RegistrationConfig registration = surveyRegistrationDefaults();  // config_registration.cpp
   graph::GraphConfig graph;                                                      // section added by config_graph.cpp
   hal::log::LogConfig log;                                                       // section added by config_log.cpp
+  ServiceConfig service;                                                         // config_service.cpp
 };
 
 void describe(ConfigVisitor& v, hal::sim::SimConfig& config);               // app/src/config_sim.cpp
@@ -47,6 +49,7 @@ void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // a
 void describe(ConfigVisitor& v, graph::GraphConfig& config);                // app/src/config_graph.cpp
 void describe(ConfigVisitor& v, hal::log::LogConfig& config);               // app/src/config_log.cpp
 void describe(ConfigVisitor& v, BackendsConfig& config);                    // app/src/config_backends.cpp
+void describe(ConfigVisitor& v, ServiceConfig& config);                     // app/src/config_service.cpp
 void describe(ConfigVisitor& v, Config& config);
 
 // Parses YAML text; `source` names it in error messages (usually the path).

@@ -13,6 +13,7 @@
 
 #include "tslam/app/config.hpp"
 #include "tslam/app/pipeline.hpp"
+#include "tslam/app/resume.hpp"
 #include "tslam/hal/source.hpp"
 
 namespace tslam::app {
@@ -39,6 +40,7 @@ struct SurveySummary {
   double realtime_factor = 0.0;  // duration_s / processing_s
   double peak_rss_mib = 0.0;
   bool stopped_early = false;             // interrupted (Ctrl-C / SIGTERM); the outputs hold what was computed
+  int segment = 0;                        // 0, or the how-manieth resume of an interrupted survey
   std::vector<hal::StreamHealth> health;  // each stream's state at the end
   std::optional<std::map<std::string, TrajectoryError>> error;  // ekf / sms / ggo, when ground truth exists
 };
@@ -51,6 +53,14 @@ struct SurveyOptions {
   std::function<void(double)> progress;
   // Called with every message the source serves, before the pipeline sees it (the field-log recorder).
   std::function<void(const hal::SensorMessage&)> tap;
+  // Called after every message the pipeline has processed (the watchdog's heartbeat).
+  std::function<void()> heartbeat;
+  // Continue an interrupted survey from its checkpoint: its pose is the
+  // fixed start vertex. With skip_to_checkpoint (a replayed or simulated
+  // source, whose time starts again at its beginning), messages stamped up
+  // to the checkpoint are skipped; a live source's messages are all new.
+  std::optional<Checkpoint> resume;
+  bool skip_to_checkpoint = false;
 };
 
 // What a survey runs on besides the configuration: the merged sensor
@@ -67,7 +77,9 @@ struct SurveyInput {
 
 // Runs the pipeline over input.source until it is exhausted (or
 // options.stop), writes every output to options.out_dir and returns the
-// summary (also written as summary.json).
+// summary (also written as summary.json). Every
+// config.service.checkpoint_interval_s of survey time it writes a resume
+// checkpoint (resume.json) with the graph and trajectory so far.
 SurveySummary runSurvey(const Config& config, const SurveyInput& input, const SurveyOptions& options);
 
 // runSurvey on the simulator configured in config.sim; its ground-truth
