@@ -319,16 +319,41 @@ struct Ekf::Impl {
     return updateTwist(s, twist, noise, config.vo.gate_chi2);
   }
 
-  // Differential odometry pose, as VO but already in the robot frame.
-  UpdateResult updateOdometry(State& s, const OdometryIncrement& m) const {
+  // Differential odometry pose, as VO but already in the robot frame. The
+  // twist alone would leave the pose one interval behind whenever the motion
+  // changes (the mean twist of an interval is known only at its end), so the
+  // pose is then also pulled onto the filter's pose at the interval's start
+  // times the increment (the start's own doubt is not re-counted: its
+  // correlation with the current state is not kept).
+  UpdateResult updateOdometry(State& s, const OdometryIncrement& m, const State* at_start) const {
     const double dt = hal::toSeconds(m.stamp - m.stamp_from);
     const Vector6d twist = logSE3(m.T_from_to_robot) / dt;
-    return updateTwist(s, twist, Matrix6d(m.covariance / (dt * dt)), config.odometry.gate_chi2);
+    UpdateResult r = updateTwist(s, twist, Matrix6d(m.covariance / (dt * dt)), config.odometry.gate_chi2);
+    if (!r.ok() || at_start == nullptr) return r;
+    const Eigen::Matrix3d R_measured = at_start->R * m.T_from_to_robot.linear();
+    const Eigen::Vector3d p_measured = at_start->p + at_start->R * m.T_from_to_robot.translation();
+    Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
+    H.block<3, 3>(0, kP).setIdentity();
+    H.block<3, 3>(3, kTheta).setIdentity();
+    Vector6d residual;
+    residual << p_measured - s.p, logSO3(s.R.transpose() * R_measured);
+    Matrix6d noise = m.covariance;
+    noise.topLeftCorner<3, 3>() = at_start->R * m.covariance.topLeftCorner<3, 3>() * at_start->R.transpose();
+    kalmanUpdate<6>(s, residual, H, noise, 0.0);  // the twist's gate has judged this increment
+    return r;
+  }
+
+  // The posterior at a stamp among the entries before `end`, if kept.
+  const State* posteriorAt(hal::Time t, std::size_t end) const {
+    const auto first = entries.begin(), last = entries.begin() + static_cast<std::ptrdiff_t>(end);
+    const auto it = std::lower_bound(first, last, t, [](const Entry& e, hal::Time x) { return e.stamp < x; });
+    return it != last && it->stamp == t ? &it->posterior : nullptr;
   }
 
   // Predicts to the measurement's time and applies it. `reported` is the
   // verdict of the message's main sensor (IMU: the gyro, unless disabled).
-  Outcomes apply(State& s, const Measurement& m, UpdateResult& reported) const {
+  // `index`: the entry's place (earlier entries hold their posteriors).
+  Outcomes apply(State& s, const Measurement& m, UpdateResult& reported, std::size_t index) const {
     Outcomes o;
     auto run = [&](int slot, SensorId id, auto&& update) {
       o.sensor[slot] = id;
@@ -348,7 +373,8 @@ struct Ekf::Impl {
     } else if (const auto* vo = std::get_if<VoIncrement>(&m)) {
       reported = run(0, SensorId::vo, [&] { return updateVo(s, *vo); });
     } else if (const auto* odometry = std::get_if<OdometryIncrement>(&m)) {
-      reported = run(0, SensorId::odometry, [&] { return updateOdometry(s, *odometry); });
+      const State* at_start = posteriorAt(odometry->stamp_from, index);
+      reported = run(0, SensorId::odometry, [&] { return updateOdometry(s, *odometry, at_start); });
     }
     return o;
   }
@@ -406,7 +432,7 @@ struct Ekf::Impl {
         ++refiltered;
       }
       UpdateResult r;
-      e.outcomes = apply(s, e.measurement, r);
+      e.outcomes = apply(s, e.measurement, r, i);
       e.posterior = s;
       count(e, +1);
       if (i == index) first = r;
