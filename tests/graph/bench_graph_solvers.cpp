@@ -76,6 +76,29 @@ bool wanted(const std::string& name) {
   return only_datasets.empty() || std::find(only_datasets.begin(), only_datasets.end(), name) != only_datasets.end();
 }
 
+#ifdef TSLAM_HAVE_CERES
+// When ours took longer: the first iteration limit at which ours reaches
+// Ceres' final chi2 (within 1e-6), and its CPU time (best of `repeats`).
+void reportTimeToPeerChi2(const PoseGraph& initial, double peer_chi2, double peer_ms) {
+  LmOptions options;
+  for (options.max_iterations = 1; options.max_iterations <= LmOptions{}.max_iterations; ++options.max_iterations) {
+    PoseGraph g = initial;
+    if (g.optimize(options).chi2_final > peer_chi2 * (1.0 + 1e-6)) continue;
+    double best_ms = 1e300;
+    for (int r = 0; r < repeats; ++r) {
+      g = initial;
+      const double start = cpuMs();
+      g.optimize(options);
+      best_ms = std::min(best_ms, cpuMs() - start);
+    }
+    std::printf("    ours reaches Ceres' final chi2 after %d iterations: %.1f cpu ms, ratio %.3f\n",
+                options.max_iterations, best_ms, best_ms / peer_ms);
+    return;
+  }
+}
+
+#endif
+
 void compareWithCeres(const fs::path& dir) {
   std::printf(
       "\n== chi2 (g2o convention) and process CPU time (best of %d, alternating), from the file's initial "
@@ -111,6 +134,8 @@ void compareWithCeres(const fs::path& dir) {
 #ifdef TSLAM_HAVE_CERES
     std::printf(" %14.8g %4d %12.1f | %9.3f %10.2e\n", peer.chi2(), c.iterations, ceres_ms, ours_ms / ceres_ms,
                 (s.chi2_final - peer.chi2()) / peer.chi2());
+    std::printf("    stop: ours %s; Ceres: %s\n", terminationName(s.termination).c_str(), c.termination.c_str());
+    if (ours_ms > ceres_ms) reportTimeToPeerChi2(file.graph, peer.chi2(), ceres_ms);
 #else
     std::printf(" %14s %4s %9s | %9s %10s\n", "(no Ceres)", "-", "-", "-", "-");
 #endif

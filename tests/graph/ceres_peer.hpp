@@ -13,6 +13,7 @@ namespace tslam::graph {
 struct CeresResult {
   int iterations = 0;
   double solve_ms = 0.0;
+  std::string termination;  // Ceres' own termination message
 };
 
 namespace ceres_peer {
@@ -112,6 +113,7 @@ inline CeresResult solveWithCeres(PoseGraph& graph, const std::vector<VertexId>&
   CeresResult result;
   result.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   result.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result.termination = summary.message;
   for (std::size_t v = 0; v < n; ++v) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     if (planar) {
