@@ -2,4 +2,5 @@ tslam_add_test_suite(tslam_carmen_tests
   SOURCES
     test_carmen_log.cpp
     test_carmen_source.cpp
-  DEPENDS tslam::hal BZip2::BZip2)
+    test_planar_survey.cpp
+  DEPENDS tslam::hal tslam::app BZip2::BZip2)

@@ -1,0 +1,148 @@
+#pragma once
+// A simulated 2D laser robot with known truth, written as a CARMEN log: a
+// corridor loop around a block, with door recesses and pillars so that no
+// stretch is featureless, driven once around at 0.5 m/s. ODOM lines at 10 Hz
+// carry odometry with a scale error and a yaw drift; FLASER lines at 5 Hz carry
+// 181 beams over 180 deg with range noise, the laser 0.1 m ahead of the robot.
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace tslam::test::planar {
+
+struct Segment {
+  Eigen::Vector2d a, b;
+};
+
+struct Pose2d {
+  double t = 0, x = 0, y = 0, theta = 0;
+};
+
+inline void addBox(std::vector<Segment>& walls, double x0, double y0, double x1, double y1) {
+  walls.push_back({{x0, y0}, {x1, y0}});
+  walls.push_back({{x1, y0}, {x1, y1}});
+  walls.push_back({{x1, y1}, {x0, y1}});
+  walls.push_back({{x0, y1}, {x0, y0}});
+}
+
+// Outer walls 16 x 10 m, the block inside 12 x 6 m: a 2 m corridor loop.
+inline std::vector<Segment> corridorLoop() {
+  std::vector<Segment> walls;
+  addBox(walls, -8, -5, 8, 5);
+  addBox(walls, -6, -3, 6, 3);
+  // Pillars and recesses along the corridors.
+  for (double x : {-5.0, -1.5, 2.5, 6.0}) addBox(walls, x, 4.6, x + 0.4, 5.0);
+  for (double x : {-3.5, 0.5, 4.0}) addBox(walls, x, -5.0, x + 0.5, -4.5);
+  for (double y : {-2.0, 1.5}) addBox(walls, 7.5, y, 8.0, y + 0.6);
+  for (double y : {-1.0, 2.0}) addBox(walls, -8.0, y, -7.6, y + 0.4);
+  addBox(walls, -2.0, 3.0, -1.2, 3.3);
+  addBox(walls, 1.0, -3.3, 1.6, -3.0);
+  return walls;
+}
+
+// Range of the first wall along the ray, or infinity.
+inline double castRay(const std::vector<Segment>& walls, const Eigen::Vector2d& origin, double angle) {
+  const Eigen::Vector2d d(std::cos(angle), std::sin(angle));
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& w : walls) {
+    const Eigen::Vector2d e = w.b - w.a;
+    const double denom = d.x() * e.y() - d.y() * e.x();
+    if (std::abs(denom) < 1e-12) continue;
+    const Eigen::Vector2d q = w.a - origin;
+    const double t = (q.x() * e.y() - q.y() * e.x()) / denom;
+    const double s = (q.x() * d.y() - q.y() * d.x()) / denom;
+    if (t > 0 && s >= 0 && s <= 1) best = std::min(best, t);
+  }
+  return best;
+}
+
+// Once around the loop's centreline (a 14 x 8 m rectangle) counter-clockwise
+// at 0.5 m/s, turning on the spot at 0.5 rad/s in the corners, sampled at 100 Hz.
+inline std::vector<Pose2d> loopTrajectory() {
+  std::vector<Pose2d> path;
+  const double dt = 0.01, speed = 0.5, turn_rate = 0.5;
+  Pose2d p{0.0, -4.0, -4.0, 0.0};
+  path.push_back(p);
+  for (double length : {14.0, 8.0, 14.0, 8.0}) {
+    for (double driven = 0; driven < length - 1e-9; driven += speed * dt) {
+      p.t += dt;
+      p.x += speed * dt * std::cos(p.theta);
+      p.y += speed * dt * std::sin(p.theta);
+      path.push_back(p);
+    }
+    const double target = p.theta + std::numbers::pi / 2;
+    while (p.theta < target - 1e-9) {
+      p.t += dt;
+      p.theta = std::min(target, p.theta + turn_rate * dt);
+      path.push_back(p);
+    }
+  }
+  return path;
+}
+
+struct PlanarLog {
+  std::string text;              // the CARMEN log
+  std::vector<Pose2d> truth;     // the robot at every FLASER line's stamp
+  std::vector<Pose2d> odometry;  // the odometry there
+  double t0 = 1000.0;            // log stamp of trajectory time 0
+};
+
+inline std::string number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6f", v);
+  return buffer;
+}
+
+inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1) {
+  const auto walls = corridorLoop();
+  const auto path = loopTrajectory();
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  PlanarLog log;
+  log.text = "# simulated corridor loop\nPARAM robot_frontlaser_offset " + number(laser_offset_m) + " nohost 0\n";
+  Pose2d odom;  // starts where the log's odometry frame says: its own origin
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    if (i > 0) {  // odometry: 2 % long, 1.5 deg/m yaw drift, small noise
+      const Pose2d& a = path[i - 1];
+      const Pose2d& b = path[i];
+      const double c = std::cos(a.theta), s = std::sin(a.theta);
+      const double dx = c * (b.x - a.x) + s * (b.y - a.y), dy = -s * (b.x - a.x) + c * (b.y - a.y);
+      const double driven = std::hypot(dx, dy);
+      const double dtheta = (b.theta - a.theta) * 1.01 + driven * 1.5 * std::numbers::pi / 180 + n(rng) * 1e-4;
+      const double fx = dx * 1.02 + n(rng) * 1e-4, fy = dy;
+      odom.x += std::cos(odom.theta) * fx - std::sin(odom.theta) * fy;
+      odom.y += std::sin(odom.theta) * fx + std::cos(odom.theta) * fy;
+      odom.theta += dtheta;
+    }
+    odom.t = path[i].t;
+    const std::string stamp = number(log.t0 + path[i].t);
+    if (i % 10 == 0)
+      log.text += "ODOM " + number(odom.x) + " " + number(odom.y) + " " + number(odom.theta) + " 0.5 0 0 " + stamp +
+                  " nohost " + stamp + "\n";
+    if (i % 20 == 5) {
+      const Pose2d& p = path[i];
+      const Eigen::Vector2d laser(p.x + laser_offset_m * std::cos(p.theta), p.y + laser_offset_m * std::sin(p.theta));
+      std::string line = "FLASER 181";
+      for (int beam = 0; beam <= 180; ++beam) {
+        const double angle = p.theta - std::numbers::pi / 2 + beam * std::numbers::pi / 180;
+        const double range = castRay(walls, laser, angle);
+        line += " " + number(std::isfinite(range) && range < 80 ? range + n(rng) * 0.01 : 81.91);
+      }
+      const double lx = odom.x + laser_offset_m * std::cos(odom.theta),
+                   ly = odom.y + laser_offset_m * std::sin(odom.theta);
+      line += " " + number(lx) + " " + number(ly) + " " + number(odom.theta) + " " + number(odom.x) + " " +
+              number(odom.y) + " " + number(odom.theta) + " " + stamp + " nohost " + stamp + "\n";
+      log.text += line;
+      log.truth.push_back(p);
+      log.odometry.push_back(odom);
+      log.truth.back().t = log.odometry.back().t = log.t0 + p.t;
+    }
+  }
+  return log;
+}
+
+}  // namespace tslam::test::planar
