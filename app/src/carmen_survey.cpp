@@ -111,11 +111,12 @@ void requireReplayable(const hal::carmen::CarmenSource& source) {
   const auto& log = source.log();
   const std::string truncated = log.truncated ? " (" + log.bad_lines.back().reason + ")" : "";
   if (source.scanCount() == 0)
-    throw hal::carmen::CarmenLogError(log.path.string() + ": no front laser scans (FLASER, ROBOTLASER1, RAWLASER1) in " +
+    throw hal::carmen::CarmenLogError(log.path.string() +
+                                      ": no front laser scans (FLASER, ROBOTLASER1, RAWLASER1) in " +
                                       std::to_string(log.lines) + " lines" + truncated);
   if (source.odometryCount() < 2)
-    throw hal::carmen::CarmenLogError(log.path.string() +
-                                      ": no odometry (ODOM lines, or odometry in the laser lines)" + truncated);
+    throw hal::carmen::CarmenLogError(log.path.string() + ": no odometry (ODOM lines, or odometry in the laser lines)" +
+                                      truncated);
 }
 
 }  // namespace
@@ -167,7 +168,16 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
 
 SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options,
                               CarmenOutputs* outputs) {
-  hal::carmen::CarmenSource source(log);
+  // The odometry embedded in the scan lines is the robot's pose at the scan's
+  // own time; ODOM lines are a separate stream whose stamps come from another
+  // process. The scan lines' odometry is used whenever they carry it.
+  hal::carmen::LogContents contents = hal::carmen::readLog(log);
+  hal::carmen::CarmenSourceConfig source_config;
+  const bool lines_have_odometry =
+      std::any_of(contents.lasers.begin(), contents.lasers.end(),
+                  [&](const hal::carmen::LaserRecord& r) { return r.slot == source_config.laser && r.odom_robot; });
+  if (lines_have_odometry) source_config.odometry = hal::carmen::CarmenSourceConfig::Odometry::laser_lines;
+  hal::carmen::CarmenSource source(std::move(contents), source_config);
   requireReplayable(source);
   const Config planar = planarDefaults(config, source.T_robot_laser());
   SurveyInput input;
@@ -183,7 +193,7 @@ SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path&
   out.map_image = options.out_dir / "map.png";
   out.odometry_map_image = options.out_dir / "map_odometry.png";
   const eval::Trajectory keyframes = eval::readTumTrajectory(out.trajectory);
-  const std::vector<OdometryScan> scans = scansOf(source.log(), hal::carmen::CarmenSourceConfig{});
+  const std::vector<OdometryScan> scans = scansOf(source.log(), source_config);
   if (!keyframes.empty()) {
     eval::writeTumTrajectory(out.keyframe_trajectory, keyframes);
     const auto placed = placeScans(scans, keyframes, placementConfig(planar, source.T_robot_laser()), &out.scans);
