@@ -65,7 +65,7 @@ inline double castRay(const std::vector<Segment>& walls, const Eigen::Vector2d& 
 inline std::vector<Pose2d> loopTrajectory() {
   std::vector<Pose2d> path;
   const double dt = 0.01, speed = 0.5, turn_rate = 0.5;
-  Pose2d p{0.0, -4.0, -4.0, 0.0};
+  Pose2d p{0.0, -7.0, -4.0, 0.0};
   path.push_back(p);
   for (double length : {14.0, 8.0, 14.0, 8.0}) {
     for (double driven = 0; driven < length - 1e-9; driven += speed * dt) {

@@ -77,7 +77,7 @@ TEST_CASE("planar survey of a simulated corridor loop: every scan placed, in the
   CHECK(summary.keyframes > 80);
   CHECK(summary.keyframes < 140);
   INFO(app::formatSummary(summary));
-  CHECK(summary.pipeline.sms_rejected_failed + summary.pipeline.sms_rejected_fitness < summary.keyframes / 5);
+  CHECK(summary.pipeline.sms_rejected_failed + summary.pipeline.sms_rejected_fitness < summary.keyframes / 20);
   CHECK(summary.pipeline.sms_rejected_plane == 0);
   CHECK(summary.pipeline.neighbour_edges > 0);
 
@@ -99,8 +99,8 @@ TEST_CASE("planar survey of a simulated corridor loop: every scan placed, in the
   const auto slam = app::eval::computeAte(truth, estimate, app::eval::Alignment::origin);
   const auto odo = app::eval::computeAte(truth, odometry, app::eval::Alignment::origin);
   CHECK(slam.samples.size() == truth.size());
-  CHECK(odo.translation_m.rmse > 0.5);  // 2 % scale and 1.5 deg/m: the loop does not close on odometry
-  CHECK(slam.translation_m.rmse < 0.1);
-  CHECK(slam.translation_m.max < 0.25);
-  CHECK(slam.rotation_deg.rmse < 1.0);
+  CHECK(odo.translation_m.rmse > 1.0);  // 2 % scale and 1.5 deg/m: the loop does not close on odometry
+  CHECK(slam.translation_m.rmse < 0.05);
+  CHECK(slam.translation_m.max < 0.1);
+  CHECK(slam.rotation_deg.rmse < 0.5);
 }
