@@ -18,6 +18,7 @@ struct OptimizeArgs {
   std::string input, output;
   std::string robust = "none";
   double robust_width = 1.0;
+  std::string robust_edges = "all";
   std::string init = "file";
   bool sesync_weights = false;
   bool json = false;
@@ -51,10 +52,12 @@ void runOptimize(const OptimizeArgs& a) {
   }
   for (const std::string& note : file.notes) std::cerr << "tunnelslam graph: " << a.input << ": " << note << "\n";
   graph::PoseGraph& g = file.graph;
+  if (g.edges().empty()) throw CommandFailure(a.input + ": no edges: nothing to optimise");
   const graph::PoseGraph original_weights = g;
   if (a.sesync_weights) graph::applySesyncWeights(g);
   const graph::RobustKernel kernel{graph::kernelTypeFromName(a.robust), a.robust_width};
-  for (std::size_t k = 0; k < g.edges().size(); ++k) g.edge(k).kernel = kernel;
+  for (std::size_t k = 0; k < g.edges().size(); ++k)
+    if (a.robust_edges == "all" || g.edges()[k].kind == graph::EdgeKind::kLoopClosure) g.edge(k).kernel = kernel;
 
   const auto init_start = std::chrono::steady_clock::now();
   const std::string init_done = initialise(file, a.init);
@@ -64,7 +67,13 @@ void runOptimize(const OptimizeArgs& a) {
   options.max_iterations = a.max_iterations;
   const graph::OptimizeSummary s = g.optimize(options);
   const double F = graph::sesyncObjective(g, original_weights);
-  if (!a.output.empty()) graph::writeG2o(std::filesystem::path(a.output), g);
+  if (!a.output.empty()) {
+    try {
+      graph::writeG2o(std::filesystem::path(a.output), g);
+    } catch (const std::exception& e) {
+      throw CommandFailure(e.what());
+    }
+  }
 
   if (a.json) {
     nlohmann::json j = {{"input", a.input},
@@ -74,6 +83,7 @@ void runOptimize(const OptimizeArgs& a) {
                         {"init", a.init},
                         {"init_ms", init_ms},
                         {"robust", a.robust},
+                        {"robust_edges", a.robust_edges},
                         {"sesync_weights", a.sesync_weights},
                         {"chi2_initial", s.chi2_initial},
                         {"chi2_final", s.chi2_final},
@@ -92,7 +102,7 @@ void runOptimize(const OptimizeArgs& a) {
             << (g.dimension() == graph::Dimension::kSE2 ? "SE(2)" : "SE(3)") << ")\n"
             << "  initial estimate: " << init_done << " (" << init_ms << " ms)\n"
             << "  weights: " << (a.sesync_weights ? "SE-Sync isotropic" : "file information matrices")
-            << ", robust kernel: " << a.robust << "\n"
+            << ", robust kernel: " << a.robust << (a.robust == "none" ? "" : " on " + a.robust_edges + " edges") << "\n"
             << "  chi2 (g2o convention): " << s.chi2_initial << " -> " << s.chi2_final << "\n";
   if (a.robust != "none") std::cout << "  robust cost: " << s.cost_initial << " -> " << s.cost_final << "\n";
   std::cout << "  iterations: " << s.iterations << " (" << s.accepted_steps << " accepted), "
@@ -110,8 +120,12 @@ void addGraphCommand(CLI::App& app) {
   auto args = std::make_shared<OptimizeArgs>();
   cmd->add_option("input", args->input, "g2o file (VERTEX_SE2/SE3:QUAT, EDGE_SE2/SE3:QUAT, FIX)")->required();
   cmd->add_option("-o,--output", args->output, "write the optimised graph here (g2o)")->type_name("OUT.g2o");
-  cmd->add_option("--robust", args->robust, "robust kernel on every edge")
+  cmd->add_option("--robust", args->robust, "robust kernel (see --robust-edges)")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "dcs"}))
+      ->capture_default_str();
+  cmd->add_option("--robust-edges", args->robust_edges,
+                  "edges the kernel applies to: all, or loop-closures (edges between non-consecutive ids)")
+      ->check(CLI::IsMember({"all", "loop-closures"}))
       ->capture_default_str();
   cmd->add_option("--robust-width", args->robust_width, "kernel width: Huber/Cauchy in sigmas, DCS Phi in chi2")
       ->check(CLI::PositiveNumber)
