@@ -22,6 +22,7 @@ tslam_add_module(app
     src/config_registration.cpp
     src/survey.cpp
     src/carmen_survey.cpp
+    src/continuous_odometry.cpp
     src/scan_poses.cpp
     src/sim_files.cpp
     src/scan_to_cloud.cpp

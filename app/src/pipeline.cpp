@@ -136,7 +136,11 @@ void Pipeline::process(const hal::SensorMessage& message) {
   } else {
     {
       StopWatch watch(timing_.ekf_ms);
-      odometry_.process(message);
+      const bool used = odometry_.process(message).used;
+      // The IMU-rate pose stream is not used here (the continuous path samples
+      // every update); drained so that it does not grow with the survey.
+      odometry_.ekf().takeNewPoses();
+      if (const auto latest = odometry_.ekf().latest(); used && latest) motion_.add(*latest);
     }
     if (const auto* frame = std::get_if<hal::RgbdFrame>(&message); frame && !lidar_source)
       pending_.push_back(Cloud{frame->stamp, frame->stamp, std::nullopt, *frame});
@@ -159,16 +163,17 @@ void Pipeline::processCloud(const Cloud& cloud) {
   ++stats_.clouds;
   // Step 1: the EKF pose at the cloud's time; a keyframe if it moved enough.
   const auto ekf = odometry_.poseAt(cloud.stamp);
-  if (!ekf) {
+  const auto T_motion_robot = motion_.poseAt(cloud.stamp);
+  if (!ekf || !T_motion_robot) {
     ++stats_.clouds_without_pose;
     return;
   }
-  if (!selector_.isKeyframe(cloud.stamp, ekf->T_odom_robot)) {
-    keepForAccumulation(cloud, ekf->T_odom_robot);
+  if (!selector_.isKeyframe(cloud.stamp, *T_motion_robot)) {
+    keepForAccumulation(cloud, *T_motion_robot);
     return;
   }
-  selector_.accept(cloud.stamp, ekf->T_odom_robot);
-  addKeyframe(cloud, *ekf);
+  selector_.accept(cloud.stamp, *T_motion_robot);
+  addKeyframe(cloud, *ekf, *T_motion_robot);
 }
 
 registration::PointCloud Pipeline::toRobotFrame(const Cloud& cloud) {
@@ -176,30 +181,27 @@ registration::PointCloud Pipeline::toRobotFrame(const Cloud& cloud) {
   if (cloud.frame) return rgbdToRobot(*cloud.frame, T_robot_camera_, setup_.pipeline.camera_pixel_stride);
   PoseLookup lookup;
   if (setup_.pipeline.deskew)
-    lookup = [this](hal::Time t) -> std::optional<Eigen::Isometry3d> {
-      const auto pose = odometry_.poseAt(t);
-      return pose ? std::optional(pose->T_odom_robot) : std::nullopt;
-    };
+    lookup = [this](hal::Time t) { return motion_.poseAt(t); };
   return lidarToRobot(*cloud.scan, T_robot_lidar_, lookup);
 }
 
-void Pipeline::keepForAccumulation(const Cloud& cloud, const Eigen::Isometry3d& T_odom_robot) {
+void Pipeline::keepForAccumulation(const Cloud& cloud, const Eigen::Isometry3d& T_motion_robot) {
   const auto keep = static_cast<std::size_t>(setup_.pipeline.accumulate_scans - 1);
   if (!cloud.scan || keep == 0) return;
   // Sampled now (range filter, voxels) so that the merge stays cheap.
-  recent_scans_.push_back({T_odom_robot, registration::sampleCloud(toRobotFrame(cloud), sampling_)});
+  recent_scans_.push_back({T_motion_robot, registration::sampleCloud(toRobotFrame(cloud), sampling_)});
   while (recent_scans_.size() > keep) recent_scans_.pop_front();
 }
 
 // The keyframe's own scan and the scans kept since the previous keyframe,
 // all in the keyframe's robot frame (EKF increments: mm over a second).
 registration::PointCloud Pipeline::withRecentScans(const registration::PointCloud& cloud_robot,
-                                                   const Eigen::Isometry3d& T_odom_robot) {
+                                                   const Eigen::Isometry3d& T_motion_robot) {
   StopWatch watch(timing_.deskew_ms);
   registration::PointCloud merged = cloud_robot;
-  const Eigen::Isometry3d T_robot_odom = T_odom_robot.inverse();
+  const Eigen::Isometry3d T_robot_motion = T_motion_robot.inverse();
   for (const auto& recent : recent_scans_) {
-    const Eigen::Isometry3f T_keyframe_scan = (T_robot_odom * recent.T_odom_robot).cast<float>();
+    const Eigen::Isometry3f T_keyframe_scan = (T_robot_motion * recent.T_motion_robot).cast<float>();
     for (const auto& p : recent.cloud_robot.positions) merged.positions.push_back(T_keyframe_scan * p);
     merged.intensities.insert(merged.intensities.end(), recent.cloud_robot.intensities.begin(),
                               recent.cloud_robot.intensities.end());
@@ -272,7 +274,8 @@ Matrix6d Pipeline::edgeInformation(const Match& match, bool use_match, const Mat
   return tangentToG2o(positiveSemiDefinite(info));
 }
 
-void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf) {
+void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf,
+                           const Eigen::Isometry3d& T_motion_robot) {
   const auto id = static_cast<graph::VertexId>(keyframes_.size());
   const bool first = keyframes_.empty();
   KeyframeRecord record;
@@ -281,15 +284,16 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   record.T_world_robot_ekf = setup_.T_world_start * ekf.T_odom_robot;
   record.ekf_covariance = ekf.covariance;
 
-  // Step 2: frame change: the EKF increment since the last keyframe, applied onto the SMS pose.
-  const Eigen::Isometry3d T_prev_cur_ekf = T_odom_previous_.inverse() * ekf.T_odom_robot;
-  T_odom_previous_ = ekf.T_odom_robot;
+  // Step 2: frame change: the EKF increment since the last keyframe (on its
+  // continuous path), applied onto the SMS pose.
+  const Eigen::Isometry3d T_prev_cur_ekf = T_motion_previous_.inverse() * T_motion_robot;
+  T_motion_previous_ = T_motion_robot;
   record.distance_m = first ? 0.0 : keyframes_.back().distance_m + T_prev_cur_ekf.translation().norm();
 
   // Steps 3-4: acquire the cloud, deskewed, in the robot frame (calibrated
   // extrinsic), with the scans since the previous keyframe.
   const registration::PointCloud cloud_robot = toRobotFrame(cloud);
-  const registration::PointCloud keyframe_cloud = withRecentScans(cloud_robot, ekf.T_odom_robot);
+  const registration::PointCloud keyframe_cloud = withRecentScans(cloud_robot, T_motion_robot);
   std::shared_ptr<const registration::PreparedCloud> prepared;
   {
     StopWatch watch(timing_.prepare_ms);

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <numbers>
 
+#include "tslam/app/continuous_odometry.hpp"
 #include "tslam/app/keyframe_selector.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
 
@@ -64,4 +65,54 @@ TEST_CASE("an RGB-D frame is back-projected through its intrinsics; invalid fram
   CHECK(cloud.positions[0].z() == Approx(2.0));
   frame.depth.pop_back();
   CHECK(rgbdToRobot(frame, Eigen::Isometry3d::Identity(), 1).empty());
+}
+
+namespace {
+estimation::PoseEstimate posterior(double t_s, const Eigen::Isometry3d& T_odom_robot, double v_m_s, double w_rad_s) {
+  estimation::PoseEstimate pose;
+  pose.stamp = hal::timeFromSeconds(t_s);
+  pose.T_odom_robot = T_odom_robot;
+  pose.v_robot = Eigen::Vector3d(v_m_s, 0, 0);
+  pose.w_robot = Eigen::Vector3d(0, 0, w_rad_s);
+  return pose;
+}
+}  // namespace
+
+TEST_CASE("the continuous odometry follows the twist, not the posterior's jumps") {
+  // 1 m/s forward, 0.1 rad/s left, posteriors every 10 ms; at t = 2 s the
+  // filter's pose jumps 3 m sideways and 2 degrees (a correction reaching back).
+  ContinuousOdometry motion;
+  CHECK_FALSE(motion.poseAt(hal::timeFromSeconds(0)));
+  const Eigen::Isometry3d jump =
+      Eigen::Translation3d(0, 3, 0) * Eigen::AngleAxisd(2 * std::numbers::pi / 180, Eigen::Vector3d::UnitZ());
+  for (int i = 0; i <= 400; ++i) {
+    const double t = i * 0.01;
+    Eigen::Isometry3d T_odom_robot(Eigen::AngleAxisd(0.1 * t, Eigen::Vector3d::UnitZ()));
+    T_odom_robot.translation() = Eigen::Vector3d(std::sin(0.1 * t), 1 - std::cos(0.1 * t), 0) / 0.1;
+    motion.add(posterior(t, t >= 2.0 ? jump * T_odom_robot : T_odom_robot, 1.0, 0.1));
+  }
+  const auto at1 = motion.poseAt(hal::timeFromSeconds(1.0));
+  const auto at3 = motion.poseAt(hal::timeFromSeconds(3.0));
+  REQUIRE(at1);
+  REQUIRE(at3);
+  // Over 2 s on the arc of radius 10 m: 0.2 rad turned, chord 2 m, jump or not.
+  const Eigen::Isometry3d increment = at1->inverse() * *at3;
+  CHECK(Eigen::AngleAxisd(increment.linear()).angle() == Approx(0.2).margin(1e-6));
+  CHECK(increment.translation().norm() == Approx(20 * std::sin(0.1)).margin(1e-4));
+  // Between posteriors: the pose advances with the twist.
+  const auto mid = motion.poseAt(hal::timeFromSeconds(1.005));
+  REQUIRE(mid);
+  CHECK((at1->inverse() * *mid).translation().x() == Approx(0.005).margin(1e-6));
+  // Older and non-increasing posteriors are ignored; a short prediction past the newest only.
+  motion.add(posterior(3.5, Eigen::Isometry3d::Identity(), 0, 0));
+  CHECK((motion.poseAt(hal::timeFromSeconds(3.0))->translation() - at3->translation()).norm() < 1e-12);
+  CHECK(motion.poseAt(hal::timeFromSeconds(4.05)));
+  CHECK_FALSE(motion.poseAt(hal::timeFromSeconds(4.2)));
+}
+
+TEST_CASE("the continuous odometry keeps only its window") {
+  ContinuousOdometry motion(1.0);
+  for (int i = 0; i <= 300; ++i) motion.add(posterior(i * 0.01, Eigen::Isometry3d::Identity(), 1.0, 0.0));
+  CHECK_FALSE(motion.poseAt(hal::timeFromSeconds(1.5)));
+  CHECK(motion.poseAt(hal::timeFromSeconds(2.5)));
 }

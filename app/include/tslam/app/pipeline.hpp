@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "tslam/app/continuous_odometry.hpp"
 #include "tslam/app/door_anchoring.hpp"
 #include "tslam/app/keyframe_selector.hpp"
 #include "tslam/app/keyframe_store.hpp"
@@ -102,7 +103,7 @@ class Pipeline {
   };
   // A deskewed scan in its robot frame, waiting to be merged into the next keyframe's cloud.
   struct RecentScan {
-    Eigen::Isometry3d T_odom_robot;
+    Eigen::Isometry3d T_motion_robot;
     registration::PointCloud cloud_robot;
   };
   struct Match {
@@ -112,11 +113,11 @@ class Pipeline {
 
   void processReadyClouds(bool flush);
   void processCloud(const Cloud& cloud);
-  void addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf);
+  void addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf, const Eigen::Isometry3d& T_motion_robot);
   registration::PointCloud toRobotFrame(const Cloud& cloud);
-  void keepForAccumulation(const Cloud& cloud, const Eigen::Isometry3d& T_odom_robot);
+  void keepForAccumulation(const Cloud& cloud, const Eigen::Isometry3d& T_motion_robot);
   registration::PointCloud withRecentScans(const registration::PointCloud& cloud_robot,
-                                           const Eigen::Isometry3d& T_odom_robot);
+                                           const Eigen::Isometry3d& T_motion_robot);
   Match matchWithPrior(const registration::PreparedCloud& source, const registration::PreparedCloud& target,
                        const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const;
   SmsVerdict judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const;
@@ -129,6 +130,9 @@ class Pipeline {
   Eigen::Isometry3d T_robot_lidar_;
   Eigen::Isometry3d T_robot_camera_;
   estimation::Odometry odometry_;
+  // The EKF's motion without its posterior's jumps ("motion" frame): every
+  // increment (keyframes, deskew, merge, SMS guess) is taken on it.
+  ContinuousOdometry motion_;
   std::unique_ptr<registration::Registration> registration_;
   registration::SamplingConfig sampling_;
   registration::NormalConfig normals_;
@@ -143,7 +147,7 @@ class Pipeline {
   std::vector<KeyframeRecord> keyframes_;
   std::vector<hal::RadiationReading> radiation_;
   std::shared_ptr<const registration::PreparedCloud> previous_cloud_;
-  Eigen::Isometry3d T_odom_previous_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_motion_previous_ = Eigen::Isometry3d::Identity();
   int keyframes_since_optimisation_ = 0;
   PipelineStats stats_;
   StageTiming timing_;
