@@ -9,6 +9,7 @@ tslam_add_test_suite(tslam_app_tests
     test_cli_eval.cpp
     test_cli_log.cpp
     test_cli_carmen.cpp
+    test_cli_graph.cpp
     test_evaluation.cpp
     test_service.cpp
     test_service_run.cpp
