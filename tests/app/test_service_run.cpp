@@ -213,11 +213,11 @@ TEST_CASE("service run: a failed self-test exits 1 naming the device and its bli
 TEST_CASE("service run: --resume continues an interrupted survey from its checkpoint") {
   test::TempDir dir;
   const fs::path out = dir / "out";
-  test::writeFile(dir / "c.yaml", "service:\n  checkpoint_interval_s: 5\n");
+  test::writeFile(dir / "c.yaml", "service:\n  checkpoint_interval_s: 3\n");
   const std::vector<std::string> common{"run",   "--config",  (dir / "c.yaml").string(), "--no-export", "--quiet",
                                         "--out", out.string()};
   auto first_args = common;
-  first_args.insert(first_args.end(), {"--duration", "20"});
+  first_args.insert(first_args.end(), {"--duration", "8"});
   Child first(first_args, dir / "log1");
   REQUIRE(first.wait(120s * kSlow) == std::optional(0));
   // A crash after the last checkpoint leaves it incomplete: make it so.
@@ -229,7 +229,7 @@ TEST_CASE("service run: --resume continues an interrupted survey from its checkp
   const auto first_ggo = app::eval::readTumTrajectory(out / "trajectory_ggo.tum");
 
   auto second_args = common;
-  second_args.insert(second_args.end(), {"--duration", "35", "--resume"});
+  second_args.insert(second_args.end(), {"--duration", "14", "--resume"});
   Child second(second_args, dir / "log2");
   const auto code = second.wait(120s * kSlow);
   const std::string log = test::readFile(dir / "log2");
