@@ -23,6 +23,7 @@ tslam_add_module(app
     src/survey.cpp
     src/carmen_survey.cpp
     src/continuous_odometry.cpp
+    src/trajectory_smoothing.cpp
     src/scan_poses.cpp
     src/sim_files.cpp
     src/scan_to_cloud.cpp

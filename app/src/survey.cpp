@@ -11,6 +11,7 @@
 
 #include "tslam/app/evaluation.hpp"
 #include "tslam/app/sim_files.hpp"
+#include "tslam/app/trajectory_smoothing.hpp"
 #include "tslam/graph/g2o_io.hpp"
 #include "tslam/hal/sim/simulator.hpp"
 
@@ -47,6 +48,13 @@ TrajectoryError errorAgainst(const std::vector<Eigen::Vector3d>& truth, const st
   return e;
 }
 
+// The optimised keyframe poses, through rule (g)'s smoothing spline when it is on.
+eval::Trajectory optimisedTrajectory(const Pipeline& pipeline) {
+  eval::Trajectory ggo;
+  for (const auto& kf : pipeline.keyframes()) ggo.push_back({kf.stamp, pipeline.graph().estimate(kf.id)});
+  return smoothPositions(ggo, pipeline.setup().pipeline.fault_tolerance.spline_smoothing);
+}
+
 // Keyframe positions of the three stages against the ground truth at their stamps.
 std::map<std::string, TrajectoryError> scoreAgainstTruth(
     const Pipeline& pipeline, const std::function<Eigen::Isometry3d(hal::Time)>& T_world_robot_true) {
@@ -55,8 +63,8 @@ std::map<std::string, TrajectoryError> scoreAgainstTruth(
     truth.push_back(T_world_robot_true(kf.stamp).translation());
     ekf.push_back(kf.T_world_robot_ekf.translation());
     sms.push_back(kf.T_world_robot_sms.translation());
-    ggo.push_back(pipeline.graph().estimate(kf.id).translation());
   }
+  for (const auto& pose : optimisedTrajectory(pipeline)) ggo.push_back(pose.T_world_robot.translation());
   return {{"ekf", errorAgainst(truth, ekf)}, {"sms", errorAgainst(truth, sms)}, {"ggo", errorAgainst(truth, ggo)}};
 }
 
@@ -82,6 +90,16 @@ graph::PoseGraph graphForExport(const graph::PoseGraph& graph) {
   return out;
 }
 
+// Seconds with all nine decimals, whatever the epoch (a log's Unix stamps
+// would lose them in a double's 16 digits).
+std::string secondsText(hal::Time t) {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
+  const auto whole = ns / 1'000'000'000, fraction = std::abs(ns % 1'000'000'000);
+  std::ostringstream text;
+  text << (ns < 0 && whole == 0 ? "-" : "") << whole << '.' << std::setw(9) << std::setfill('0') << fraction;
+  return text.str();
+}
+
 // keyframes.csv: the optimised positions with their marginal covariance
 // (for the radiation map's error bars) and the EKF's beside them.
 void writeKeyframeTable(const std::filesystem::path& path, const Pipeline& pipeline) {
@@ -97,7 +115,7 @@ void writeKeyframeTable(const std::filesystem::path& path, const Pipeline& pipel
     const Eigen::Vector3d p = graph.estimate(kf.id).translation();
     const Eigen::Matrix3d& C = covariances[i];
     const Eigen::Vector3d e = kf.T_world_robot_ekf.translation();
-    out << kf.id << ',' << hal::toSeconds(kf.stamp) << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << C(0, 0)
+    out << kf.id << ',' << secondsText(kf.stamp) << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << C(0, 0)
         << ',' << C(0, 1) << ',' << C(0, 2) << ',' << C(1, 1) << ',' << C(1, 2) << ',' << C(2, 2) << ',' << e.x() << ','
         << e.y() << ',' << e.z() << ',' << kf.door_id << '\n';
   }
@@ -115,15 +133,14 @@ void writeRadiationReadings(const std::filesystem::path& path, const std::vector
 // Step 14: trajectories of the three stages, the graph, the keyframe table,
 // the radiation readings and the effective configuration.
 void writeResults(const std::filesystem::path& dir, const Pipeline& pipeline, const Config& config) {
-  eval::Trajectory ekf, sms, ggo;
+  eval::Trajectory ekf, sms;
   for (const auto& kf : pipeline.keyframes()) {
     ekf.push_back({kf.stamp, kf.T_world_robot_ekf});
     sms.push_back({kf.stamp, kf.T_world_robot_sms});
-    ggo.push_back({kf.stamp, pipeline.graph().estimate(kf.id)});
   }
   eval::writeTumTrajectory(dir / "trajectory_ekf.tum", ekf);
   eval::writeTumTrajectory(dir / "trajectory_sms.tum", sms);
-  eval::writeTumTrajectory(dir / "trajectory_ggo.tum", ggo);
+  eval::writeTumTrajectory(dir / "trajectory_ggo.tum", optimisedTrajectory(pipeline));
   graph::writeG2o(dir / "graph.g2o", graphForExport(pipeline.graph()));
   writeKeyframeTable(dir / "keyframes.csv", pipeline);
   writeRadiationReadings(dir / "radiation_readings.csv", pipeline.radiation());

@@ -4,6 +4,7 @@
 #include "tslam/app/continuous_odometry.hpp"
 #include "tslam/app/keyframe_selector.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
+#include "tslam/app/trajectory_smoothing.hpp"
 
 using namespace tslam;
 using namespace tslam::app;
@@ -115,4 +116,34 @@ TEST_CASE("the continuous odometry keeps only its window") {
   for (int i = 0; i <= 300; ++i) motion.add(posterior(i * 0.01, Eigen::Isometry3d::Identity(), 1.0, 0.0));
   CHECK_FALSE(motion.poseAt(hal::timeFromSeconds(1.5)));
   CHECK(motion.poseAt(hal::timeFromSeconds(2.5)));
+}
+
+TEST_CASE("rule (g): the smoothing spline removes jitter and keeps a straight line") {
+  // 1 m/s along x with +-5 cm alternating lateral jitter, a pose every 0.5 s.
+  eval::Trajectory noisy, line;
+  for (int i = 0; i < 60; ++i) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(0.5 * i, 0, 0);
+    line.push_back({hal::timeFromSeconds(0.5 * i), T});
+    T.translation().y() = (i % 2 ? 0.05 : -0.05);
+    noisy.push_back({hal::timeFromSeconds(0.5 * i), T});
+  }
+  const auto smoothed = smoothPositions(noisy, 1.0);
+  REQUIRE(smoothed.size() == noisy.size());
+  double worst_noisy = 0, worst_smoothed = 0;
+  for (std::size_t i = 5; i + 5 < noisy.size(); ++i) {
+    worst_noisy = std::max(worst_noisy, std::abs(noisy[i].T_world_robot.translation().y()));
+    worst_smoothed = std::max(worst_smoothed, std::abs(smoothed[i].T_world_robot.translation().y()));
+    CHECK(smoothed[i].T_world_robot.translation().x() == Approx(0.5 * static_cast<double>(i)).margin(1e-6));
+  }
+  CHECK(worst_smoothed < 0.1 * worst_noisy);
+  // A straight line has no curvature to trade: it comes back as it went in.
+  const auto same = smoothPositions(line, 10.0);
+  for (std::size_t i = 0; i < line.size(); ++i)
+    CHECK((same[i].T_world_robot.translation() - line[i].T_world_robot.translation()).norm() < 1e-9);
+  // Weight 0 is off; repeated stamps are refused.
+  CHECK(smoothPositions(noisy, 0.0)[3].T_world_robot.translation().y() == noisy[3].T_world_robot.translation().y());
+  eval::Trajectory repeated = line;
+  repeated[2].stamp = repeated[1].stamp;
+  CHECK_THROWS_AS(smoothPositions(repeated, 1.0), std::invalid_argument);
 }

@@ -220,8 +220,15 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
   std::map<std::string, eval::Trajectory> stages;
   for (const char* stage : kStages)
     stages[stage] = readTrajectory(run_dir / (std::string("trajectory_") + stage + ".tum"));
+  // A run that places every scan (`run --carmen`) keeps the keyframes' own
+  // optimised poses beside the full trajectory: the keyframe table pairs with those.
+  fs::path ggo_keyframes = run_dir / "trajectory_ggo_keyframes.tum";
+  if (fs::exists(ggo_keyframes))
+    stages["ggo"] = readTrajectory(ggo_keyframes);
+  else
+    ggo_keyframes = run_dir / "trajectory_ggo.tum";
   if (stages["ggo"].size() != keyframes.size())
-    throw ExportError((run_dir / "trajectory_ggo.tum").string() + ": " + std::to_string(stages["ggo"].size()) +
+    throw ExportError(ggo_keyframes.string() + ": " + std::to_string(stages["ggo"].size()) +
                       " poses, keyframes.csv has " + std::to_string(keyframes.size()));
   const json summary = readSummary(run_dir / "summary.json");
   const fs::path readings_file = run_dir / "radiation_readings.csv";
