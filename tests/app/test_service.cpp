@@ -349,7 +349,7 @@ TEST_CASE("self-test outcome on the status LED: a failure blinks its code, a pas
   CHECK_FALSE(lines[0]->writes.back().second);  // dark when the process goes on to exit
 }
 
-TEST_CASE("blink codes: N flashes then a pause; code 0 steady on") {
+TEST_CASE("blink codes: N flashes then a pause, code 0 steady on") {
   for (int code = 1; code <= 9; ++code) {
     INFO(code);
     int rising = 0;
@@ -369,7 +369,7 @@ TEST_CASE("blink codes: N flashes then a pause; code 0 steady on") {
   CHECK(blinkCodeOf("something else") == 9);
 }
 
-TEST_CASE("checkpoint: written and read back exactly; malformed files are named errors") {
+TEST_CASE("checkpoint: written and read back exactly, malformed files are named errors") {
   tslam::test::TempDir dir;
   Checkpoint c;
   c.segment = 2;

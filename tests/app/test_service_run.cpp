@@ -184,6 +184,7 @@ TEST_CASE("service run: a second signal exits at once") {
   Child run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()}, dir / "log");
   REQUIRE(waitFor([&] { return filesIn(dir / "out" / "keyframes") >= 2; }, 60s * kSlow));
   run.signal(SIGTERM);
+  std::this_thread::sleep_for(20ms);  // two pending SIGTERMs would merge into one
   run.signal(SIGTERM);
   const auto code = run.wait(5s * kSlow);
   REQUIRE(code);
