@@ -180,7 +180,7 @@ TEST_CASE("sd_notify: each state is one datagram on the notify socket, by path a
   }
 }
 
-TEST_CASE("sd_notify: without NOTIFY_SOCKET nothing is sent; a socket nobody listens on is an error, not a crash") {
+TEST_CASE("sd_notify: without NOTIFY_SOCKET nothing is sent, a socket nobody listens on is an error, not a crash") {
   SdNotifier disabled;
   CHECK_FALSE(disabled.enabled());
   CHECK(disabled.watchdog());
