@@ -151,7 +151,7 @@ const auto kSlow = std::string(TSLAM_TEST_EMULATOR).empty() ? 1 : 10;
 
 }  // namespace
 
-TEST_CASE("service run: SIGTERM mid-run writes the outputs; systemd hears READY, WATCHDOG and STOPPING") {
+TEST_CASE("service run: SIGTERM mid-run writes the outputs, systemd hears READY, WATCHDOG and STOPPING") {
   test::TempDir dir;
   NotifySocket notify;
   Child run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()}, dir / "log",
