@@ -5,9 +5,13 @@
 add_library(tslam_test_support STATIC support/catch_main.cpp support/test_support.cpp)
 target_include_directories(tslam_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(tslam_test_support PUBLIC Catch2::Catch2)
+# In the cross build the spawned tunnelslam is an aarch64 binary: it runs
+# through the emulator (no binfmt_misc here).
+string(JOIN " " tslam_support_emulator ${CMAKE_CROSSCOMPILING_EMULATOR})
 target_compile_definitions(tslam_test_support PRIVATE
   TSLAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  TSLAM_TUNNELSLAM_EXE="$<TARGET_FILE:tunnelslam>")
+  TSLAM_TUNNELSLAM_EXE="$<TARGET_FILE:tunnelslam>"
+  TSLAM_TEST_EMULATOR="${tslam_support_emulator}")
 
 # tslam_add_test_suite(<name> SOURCES ... DEPENDS ...)
 function(tslam_add_test_suite name)

@@ -56,8 +56,9 @@ void writeFile(const fs::path& path, const std::string& content) {
 
 CommandResult runTunnelslam(const std::string& args) {
   TempDir dir;
-  const std::string cmd = std::string("'") + TSLAM_TUNNELSLAM_EXE + "' " + args + " >'" + (dir / "out").string() +
-                          "' 2>'" + (dir / "err").string() + "' </dev/null";
+  const std::string emulator = TSLAM_TEST_EMULATOR;  // empty natively
+  const std::string cmd = (emulator.empty() ? "" : emulator + " ") + "'" + TSLAM_TUNNELSLAM_EXE + "' " + args + " >'" +
+                          (dir / "out").string() + "' 2>'" + (dir / "err").string() + "' </dev/null";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
