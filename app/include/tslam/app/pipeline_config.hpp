@@ -78,7 +78,9 @@ struct DoorConfig {
   double sigma_along_m = 0.05;     // anchor's standard deviations
   double sigma_across_m = 0.15;
   double sigma_vertical_m = 0.5;
-  double sigma_yaw_deg = 1.0;
+  // The heading of a door wall fitted over ~4 m of tunnel width: on the
+  // default survey 0.3 deg gave GGO rms 0.57 m against 0.84 m with 1 deg.
+  double sigma_yaw_deg = 0.3;
   double sigma_tilt_deg = 5.0;
 };
 
