@@ -190,18 +190,24 @@ Trajectory readTumTrajectory(const std::filesystem::path& path) {
   return parseTumTrajectory(readText(path), path.string());
 }
 
+std::string formatStamp(hal::Time stamp) {
+  const std::int64_t ns = hal::toNanoseconds(stamp);
+  const auto seconds = static_cast<long long>(ns / 1'000'000'000);
+  const auto nanos = static_cast<long long>(std::abs(ns % 1'000'000'000));
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%s%lld.%09lld", ns < 0 && seconds == 0 ? "-" : "", seconds, nanos);
+  return buffer;
+}
+
 std::string formatTumTrajectory(const Trajectory& trajectory) {
   std::string out = "# timestamp tx ty tz qx qy qz qw\n";
   char buffer[256];
   for (const StampedPose& pose : trajectory) {
-    const std::int64_t ns = hal::toNanoseconds(pose.stamp);
-    const auto seconds = static_cast<long long>(ns / 1'000'000'000);
-    const auto nanos = static_cast<long long>(std::abs(ns % 1'000'000'000));
     const Eigen::Quaterniond q(pose.T_world_robot.linear());
     const Eigen::Vector3d& t = pose.T_world_robot.translation();
-    std::snprintf(buffer, sizeof buffer, "%s%lld.%09lld %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n",
-                  ns < 0 && seconds == 0 ? "-" : "", seconds, nanos, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
-    out += buffer;
+    std::snprintf(buffer, sizeof buffer, " %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", t.x(), t.y(), t.z(), q.x(), q.y(),
+                  q.z(), q.w());
+    out += formatStamp(pose.stamp) + buffer;
   }
   return out;
 }

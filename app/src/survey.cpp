@@ -48,11 +48,16 @@ TrajectoryError errorAgainst(const std::vector<Eigen::Vector3d>& truth, const st
   return e;
 }
 
-// The optimised keyframe poses, through rule (g)'s smoothing spline when it is on.
-eval::Trajectory optimisedTrajectory(const Pipeline& pipeline) {
+// The keyframes' optimised poses as they stand in the graph.
+eval::Trajectory graphTrajectory(const Pipeline& pipeline) {
   eval::Trajectory ggo;
   for (const auto& kf : pipeline.keyframes()) ggo.push_back({kf.stamp, pipeline.graph().estimate(kf.id)});
-  return smoothPositions(ggo, pipeline.setup().pipeline.fault_tolerance.spline_smoothing);
+  return ggo;
+}
+
+// The output trajectory: the graph's, through rule (g)'s smoothing spline when it is on.
+eval::Trajectory optimisedTrajectory(const Pipeline& pipeline) {
+  return smoothPositions(graphTrajectory(pipeline), pipeline.setup().pipeline.fault_tolerance.spline_smoothing);
 }
 
 // Keyframe positions of the three stages against the ground truth at their stamps.
@@ -90,16 +95,6 @@ graph::PoseGraph graphForExport(const graph::PoseGraph& graph) {
   return out;
 }
 
-// Seconds with all nine decimals, whatever the epoch (a log's Unix stamps
-// would lose them in a double's 16 digits).
-std::string secondsText(hal::Time t) {
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
-  const auto whole = ns / 1'000'000'000, fraction = std::abs(ns % 1'000'000'000);
-  std::ostringstream text;
-  text << (ns < 0 && whole == 0 ? "-" : "") << whole << '.' << std::setw(9) << std::setfill('0') << fraction;
-  return text.str();
-}
-
 // keyframes.csv: the optimised positions with their marginal covariance
 // (for the radiation map's error bars) and the EKF's beside them.
 void writeKeyframeTable(const std::filesystem::path& path, const Pipeline& pipeline) {
@@ -115,7 +110,7 @@ void writeKeyframeTable(const std::filesystem::path& path, const Pipeline& pipel
     const Eigen::Vector3d p = graph.estimate(kf.id).translation();
     const Eigen::Matrix3d& C = covariances[i];
     const Eigen::Vector3d e = kf.T_world_robot_ekf.translation();
-    out << kf.id << ',' << secondsText(kf.stamp) << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << C(0, 0)
+    out << kf.id << ',' << eval::formatStamp(kf.stamp) << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << C(0, 0)
         << ',' << C(0, 1) << ',' << C(0, 2) << ',' << C(1, 1) << ',' << C(1, 2) << ',' << C(2, 2) << ',' << e.x() << ','
         << e.y() << ',' << e.z() << ',' << kf.door_id << '\n';
   }
@@ -164,9 +159,7 @@ Checkpoint checkpointOf(const Pipeline& pipeline, int segment, double distance_b
 }
 
 void writeCheckpointFiles(const std::filesystem::path& dir, const Pipeline& pipeline, const Checkpoint& checkpoint) {
-  eval::Trajectory ggo;
-  for (const auto& kf : pipeline.keyframes()) ggo.push_back({kf.stamp, pipeline.graph().estimate(kf.id)});
-  eval::writeTumTrajectory(dir / "trajectory_ggo.tum", ggo);
+  eval::writeTumTrajectory(dir / "trajectory_ggo.tum", graphTrajectory(pipeline));
   graph::writeG2o(dir / "graph.g2o", graphForExport(pipeline.graph()));
   writeCheckpoint(checkpointPath(dir), checkpoint);
 }

@@ -35,6 +35,9 @@ Trajectory readTumTrajectory(const std::filesystem::path& path);
 Trajectory parseTumTrajectory(const std::string& text, const std::string& source);
 void writeTumTrajectory(const std::filesystem::path& path, const Trajectory& trajectory);
 std::string formatTumTrajectory(const Trajectory& trajectory);
+// A stamp as seconds with all nine decimals, whatever the epoch (a log's
+// Unix stamps would lose them in a double's 16 digits).
+std::string formatStamp(hal::Time stamp);
 
 // How a pose is looked up at a stamp: the nearest pose within
 // max_time_difference_s, else (if interpolate) the interpolation between the
