@@ -3,10 +3,13 @@
 // tunnelslam bench calibration: the hand-eye method on the simulator against
 // its true extrinsic, as a function of the amount of motion.
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -21,6 +24,8 @@
 #include "tslam/app/pipeline.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
 #include "tslam/estimation/calibration/hand_eye.hpp"
+#include "tslam/estimation/calibration/motion_pairs.hpp"
+#include "tslam/estimation/calibration/synthetic_tracker.hpp"
 #include "tslam/estimation/calibration/tracker_model.hpp"
 #include "tslam/estimation/lie.hpp"
 #include "tslam/hal/sim/simulator.hpp"
@@ -87,28 +92,6 @@ struct Frame {
   std::optional<Eigen::Isometry3d> T_world_sensor = std::nullopt;  // sensor-poses input
 };
 
-struct PairGap {
-  double min_m = 0.3;    // a pair spans at least this much motion of the reference...
-  double min_deg = 5.0;  // ...or this much rotation
-};
-
-bool movedEnough(const Eigen::Isometry3d& T_robot0_robot1, const PairGap& gap) {
-  return T_robot0_robot1.translation().norm() >= gap.min_m ||
-         Eigen::AngleAxisd(T_robot0_robot1.linear()).angle() >= gap.min_deg * kDegToRad;
-}
-
-// Each frame is paired with the next one that moved enough (by the reference).
-std::vector<std::pair<std::size_t, std::size_t>> pairFrames(const std::vector<Frame>& frames, const PairGap& gap) {
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;
-  std::size_t anchor = 0;
-  for (std::size_t j = 1; j < frames.size(); ++j) {
-    if (!movedEnough(frames[anchor].T_world_robot.inverse() * frames[j].T_world_robot, gap)) continue;
-    pairs.emplace_back(anchor, j);
-    anchor = j;
-  }
-  return pairs;
-}
-
 std::optional<hal::Time> stampFromName(const fs::path& file) {
   const std::string stem = file.stem().string();
   double seconds = 0.0;
@@ -168,25 +151,17 @@ eval::Trajectory readTrajectory(const std::string& path) {
   }
 }
 
-cal::MotionPair referenceMotion(const Frame& a, const Frame& b) {
-  cal::MotionPair p;
-  p.t0 = a.stamp;
-  p.t1 = b.stamp;
-  p.T_robot0_robot1 = a.T_world_robot.inverse() * b.T_world_robot;
-  return p;
-}
-
 // The SMS between two clouds: T_sensor0_sensor1 = T_target_source with the
 // later cloud as source, started from the reference motion seen through the
-// configured extrinsic.
+// extrinsic M.
 class CloudMotion {
  public:
   CloudMotion(const r::RegistrationConfig& config, double min_fitness)
       : config_(config), method_(r::makeRegistration(config)), min_fitness_(min_fitness) {}
 
-  void measure(const r::PreparedCloud& target, const r::PreparedCloud& source, const Eigen::Isometry3d& M0,
+  void measure(const r::PreparedCloud& target, const r::PreparedCloud& source, const Eigen::Isometry3d& M,
                cal::MotionPair& pair) const {
-    const Eigen::Isometry3d guess = M0.inverse() * pair.T_robot0_robot1 * M0;
+    const Eigen::Isometry3d guess = M.inverse() * pair.T_robot0_robot1 * M;
     const r::RegistrationResult result = method_->align(source, target, guess);
     pair.T_sensor0_sensor1 = result.T_target_source;
     if (!result.ok()) {
@@ -197,14 +172,91 @@ class CloudMotion {
       pair.failure = "fitness " + std::to_string(result.fitness) + " below " + std::to_string(min_fitness_);
     }
   }
-  r::PreparedCloud prepare(const r::PointCloud& cloud) const {
-    return r::PreparedCloud::build(cloud, config_.sampling, config_.normals);
+  r::PointCloud sample(const r::PointCloud& raw) const { return r::sampleCloud(raw, config_.sampling); }
+  r::PreparedCloud prepareSampled(r::PointCloud sampled) const {
+    return r::PreparedCloud::build(std::move(sampled), config_.normals);
+  }
+  // Sampled sweeps merged: voxels again, so the target stays as light as one sweep.
+  r::PreparedCloud prepareMerged(const r::PointCloud& merged) const {
+    return r::PreparedCloud::build(merged, config_.sampling, config_.normals);
   }
 
  private:
   r::RegistrationConfig config_;
   std::unique_ptr<r::Registration> method_;
   double min_fitness_;
+};
+
+// Consecutive sensor sweeps in (deskewed, sensor frame, each with the
+// reference pose at its stamp), one motion pair out each time the reference
+// has moved enough since the previous frame. The target of a match merges
+// the frame's sweep with the `merge - 1` sweeps before it, placed by the
+// reference's motion seen through the extrinsic M: a single VLP-16 sweep's
+// far rings are lines whose normals are arbitrary, and point-to-plane ICP
+// onto them tilts the measured rotation axis by tenths of a degree, which is
+// what the mounting's roll and pitch are found from. The source stays one
+// sweep (its normals are not used). Without a CloudMotion only the
+// reference side of the pairs is formed and no cloud is asked for.
+class SweepPairer {
+ public:
+  using CloudSource = std::function<r::PointCloud()>;
+
+  SweepPairer(const CloudMotion* motion, const Eigen::Isometry3d& M, const cal::PairGap& gap, int merge)
+      : motion_(motion), M_(M), gap_(gap), merge_(static_cast<std::size_t>(std::max(merge, 1))) {}
+
+  std::optional<cal::MotionPair> add(hal::Time stamp, const Eigen::Isometry3d& T_world_robot,
+                                     const CloudSource& cloud_sensor) {
+    const bool frame = !started_ || cal::movedEnough(T_world_target_.inverse() * T_world_robot, gap_);
+    if (motion_ != nullptr && (frame || merge_ > 1)) {
+      recent_.push_back({T_world_robot, motion_->sample(cloud_sensor())});
+      if (recent_.size() > merge_) recent_.pop_front();
+    }
+    if (!frame) return std::nullopt;
+    std::optional<cal::MotionPair> pair;
+    if (started_) {
+      pair = cal::referenceMotion(target_stamp_, T_world_target_, stamp, T_world_robot);
+      if (motion_ != nullptr) motion_->measure(*target_, motion_->prepareSampled(recent_.back().cloud), M_, *pair);
+    }
+    if (motion_ != nullptr)
+      target_ =
+          recent_.size() > 1 ? motion_->prepareMerged(mergedRecent()) : motion_->prepareSampled(recent_.back().cloud);
+    started_ = true;
+    target_stamp_ = stamp;
+    T_world_target_ = T_world_robot;
+    return pair;
+  }
+
+ private:
+  struct Sweep {
+    Eigen::Isometry3d T_world_robot;
+    r::PointCloud cloud;  // sampled, sensor frame
+  };
+
+  // The recent sweeps in the newest one's sensor frame.
+  r::PointCloud mergedRecent() const {
+    const Sweep& anchor = recent_.back();
+    r::PointCloud merged = anchor.cloud;
+    merged.times.clear();  // per-point times are per sweep: meaningless merged
+    for (std::size_t k = 0; k + 1 < recent_.size(); ++k) {
+      const Eigen::Isometry3d T_robotAnchor_robotK = anchor.T_world_robot.inverse() * recent_[k].T_world_robot;
+      const Eigen::Isometry3f T_anchor_k = (M_.inverse() * T_robotAnchor_robotK * M_).cast<float>();
+      for (const auto& p : recent_[k].cloud.positions) merged.positions.push_back(T_anchor_k * p);
+      merged.intensities.insert(merged.intensities.end(), recent_[k].cloud.intensities.begin(),
+                                recent_[k].cloud.intensities.end());
+    }
+    if (merged.intensities.size() != merged.positions.size()) merged.intensities.clear();
+    return merged;
+  }
+
+  const CloudMotion* motion_;
+  Eigen::Isometry3d M_;
+  cal::PairGap gap_;
+  std::size_t merge_;
+  std::deque<Sweep> recent_;
+  std::optional<r::PreparedCloud> target_;
+  bool started_ = false;
+  hal::Time target_stamp_{};
+  Eigen::Isometry3d T_world_target_ = Eigen::Isometry3d::Identity();
 };
 
 r::PointCloud readCloudFile(const fs::path& path) {
@@ -215,27 +267,23 @@ r::PointCloud readCloudFile(const fs::path& path) {
   }
 }
 
-std::vector<cal::MotionPair> cloudPairs(const std::vector<Frame>& frames, const PairGap& gap, const CloudMotion& motion,
-                                        const Eigen::Isometry3d& M0) {
+std::vector<cal::MotionPair> cloudPairs(const std::vector<Frame>& frames, const cal::PairGap& gap, int merge,
+                                        const CloudMotion& motion, const Eigen::Isometry3d& M0) {
   std::vector<cal::MotionPair> pairs;
-  std::optional<r::PreparedCloud> target;
-  std::size_t target_index = frames.size();
-  for (const auto& [i, j] : pairFrames(frames, gap)) {
-    if (target_index != i) target = motion.prepare(readCloudFile(frames[i].cloud));
-    r::PreparedCloud source = motion.prepare(readCloudFile(frames[j].cloud));
-    cal::MotionPair p = referenceMotion(frames[i], frames[j]);
-    motion.measure(*target, source, M0, p);
-    pairs.push_back(p);
-    target = std::move(source);
-    target_index = j;
-  }
+  SweepPairer pairer(&motion, M0, gap, merge);
+  for (const Frame& f : frames)
+    if (auto pair = pairer.add(f.stamp, f.T_world_robot, [&f] { return readCloudFile(f.cloud); }))
+      pairs.push_back(*pair);
   return pairs;
 }
 
-std::vector<cal::MotionPair> posePairs(const std::vector<Frame>& frames, const PairGap& gap) {
+std::vector<cal::MotionPair> posePairs(const std::vector<Frame>& frames, const cal::PairGap& gap) {
+  std::vector<Eigen::Isometry3d> T_world_robot;
+  for (const Frame& f : frames) T_world_robot.push_back(f.T_world_robot);
   std::vector<cal::MotionPair> pairs;
-  for (const auto& [i, j] : pairFrames(frames, gap)) {
-    cal::MotionPair p = referenceMotion(frames[i], frames[j]);
+  for (const auto& [i, j] : cal::pairByMotion(T_world_robot, gap)) {
+    cal::MotionPair p =
+        cal::referenceMotion(frames[i].stamp, frames[i].T_world_robot, frames[j].stamp, frames[j].T_world_robot);
     p.T_sensor0_sensor1 = frames[i].T_world_sensor->inverse() * *frames[j].T_world_sensor;
     pairs.push_back(p);
   }
@@ -244,7 +292,8 @@ std::vector<cal::MotionPair> posePairs(const std::vector<Frame>& frames, const P
 
 struct HandEyeOptions {
   std::string reference, clouds, sensor_poses, sensor = "lidar", config, out, kernel = "huber";
-  PairGap gap;
+  cal::PairGap gap;
+  int merge = 8;          // sweeps merged into each match target
   double voxel_m = -1.0;  // < 0: as configured
   double min_fitness = 0.3;
   cal::HandEyeConfig solver;
@@ -294,7 +343,7 @@ void runHandEye(const HandEyeOptions& o) {
       return Frame{s.first, T, s.second, std::nullopt};
     });
     if (o.voxel_m >= 0.0) config.registration.sampling.voxel_m = o.voxel_m;
-    pairs = cloudPairs(frames, o.gap, CloudMotion(config.registration, o.min_fitness), M0);
+    pairs = cloudPairs(frames, o.gap, o.merge, CloudMotion(config.registration, o.min_fitness), M0);
   } else {
     const eval::Trajectory sensor = readTrajectory(o.sensor_poses);
     std::vector<std::pair<hal::Time, Eigen::Isometry3d>> samples;
@@ -369,21 +418,17 @@ void runTracker(const TrackerOptions& o) {
 // ---- bench calibration ----
 
 struct BenchOptions {
-  std::vector<double> durations_s{30, 60, 120, 180, 300};
+  std::vector<double> durations_s{60, 120, 240};
   std::string world = "room";
   std::uint64_t seed = 1;
   double reference_sigma_m = 0.003;  // a ceiling camera over a grid, per pose
   double reference_sigma_deg = 0.05;
   double voxel_m = 0.1;
+  int merge = 8;
+  std::string sensor_motion = "icp";  // icp | truth (the simulator's, isolates the reference noise)
+  std::string kernel = "huber";
+  bool deskew_true = false;  // deskew and merge through the true extrinsic instead of the configured one
 };
-
-Eigen::Isometry3d noisyPose(const Eigen::Isometry3d& T, const BenchOptions& o, std::mt19937& rng) {
-  std::normal_distribution<double> g(0.0, 1.0);
-  estimation::Vector6d xi;
-  for (int k = 0; k < 3; ++k) xi[k] = o.reference_sigma_m * g(rng);
-  for (int k = 3; k < 6; ++k) xi[k] = o.reference_sigma_deg * kDegToRad * g(rng);
-  return T * estimation::expSE3(xi);
-}
 
 // The configured extrinsic the calibration starts from: the truth moved by
 // 3 cm and 1-2 deg, as a mounting measured with a tape would be.
@@ -399,42 +444,79 @@ Eigen::Isometry3d offsetGuess(const Eigen::Isometry3d& truth) {
 }
 
 // A scan in the LIDAR frame, deskewed with the simulator's motion seen
-// through the configured extrinsic (as a recorder would with its odometry).
-r::PointCloud deskewedScan(const hal::LidarScan& scan, const hal::sim::Simulator& sim, const Eigen::Isometry3d& M0) {
+// through the extrinsic M (as a recorder would with its odometry).
+r::PointCloud deskewedScan(const hal::LidarScan& scan, const hal::sim::Simulator& sim, const Eigen::Isometry3d& M) {
   const PoseLookup lookup = [&sim](hal::Time t) { return std::optional<Eigen::Isometry3d>(sim.T_world_robot(t)); };
-  return lidarToRobot(scan, M0, lookup).transformed(M0.inverse());
+  return lidarToRobot(scan, M, lookup).transformed(M.inverse());
 }
 
 struct BenchPairs {
   std::vector<cal::MotionPair> pairs;
+  std::vector<Eigen::Isometry3d> T_sensor0_sensor1_true;
   std::vector<double> driven_m;  // distance driven at each pair's end
 };
 
-BenchPairs simulatePairs(hal::sim::Simulator& sim, const CloudMotion& motion, const Eigen::Isometry3d& M0,
+// Every sweep gets a noisy reference pose, as from a ceiling camera; the
+// pairs are formed on that reference, as the command does.
+BenchPairs simulatePairs(hal::sim::Simulator& sim, const CloudMotion* motion, const Eigen::Isometry3d& M,
                          const BenchOptions& o) {
   std::mt19937 rng(static_cast<unsigned>(o.seed) + 17);
+  const Eigen::Isometry3d truth = sim.T_robot_lidar();
+  SweepPairer pairer(motion, M, cal::PairGap{}, o.merge);
   BenchPairs out;
-  std::optional<r::PreparedCloud> previous;
-  Frame last;                                                      // with the noisy reference pose
-  Eigen::Isometry3d T_world_last = Eigen::Isometry3d::Identity();  // true: pairs are chosen on the true motion
   while (auto message = sim.next()) {
     const auto* scan = std::get_if<hal::LidarScan>(&*message);
     if (scan == nullptr) continue;
-    const Eigen::Isometry3d T_world_robot = sim.T_world_robot(scan->stamp);
-    if (previous && !movedEnough(T_world_last.inverse() * T_world_robot, PairGap{})) continue;
-    const Frame frame{scan->stamp, noisyPose(T_world_robot, o, rng), {}, std::nullopt};
-    r::PreparedCloud cloud = motion.prepare(deskewedScan(*scan, sim, M0));
-    if (previous) {
-      cal::MotionPair p = referenceMotion(last, frame);
-      motion.measure(*previous, cloud, M0, p);
-      out.pairs.push_back(p);
-      out.driven_m.push_back(sim.trajectory().routeDistance(scan->stamp));
-    }
-    previous = std::move(cloud);
-    last = frame;
-    T_world_last = T_world_robot;
+    const Eigen::Isometry3d T_world_robot_reference =
+        cal::withPoseNoise(sim.T_world_robot(scan->stamp), o.reference_sigma_m, o.reference_sigma_deg, rng);
+    auto pair = pairer.add(scan->stamp, T_world_robot_reference, [&] { return deskewedScan(*scan, sim, M); });
+    if (!pair) continue;
+    const Eigen::Isometry3d T_true =
+        truth.inverse() * sim.T_world_robot(pair->t0).inverse() * sim.T_world_robot(pair->t1) * truth;
+    if (motion == nullptr) pair->T_sensor0_sensor1 = T_true;
+    out.pairs.push_back(*pair);
+    out.T_sensor0_sensor1_true.push_back(T_true);
+    out.driven_m.push_back(sim.trajectory().routeDistance(scan->stamp));
   }
   return out;
+}
+
+// The sensor motions' error against the simulator's, in the robot frame,
+// by the way the pair turns: a constant tilt of the measured rotation is
+// what biases the mounting's roll and pitch.
+void printSensorMotionError(const BenchPairs& bench, const Eigen::Isometry3d& truth) {
+  struct Group {
+    const char* name;
+    std::size_t n = 0;
+    Eigen::Vector3d sum_rot = Eigen::Vector3d::Zero(), sum_rot2 = Eigen::Vector3d::Zero();
+    Eigen::Vector3d sum_t = Eigen::Vector3d::Zero();
+  };
+  std::array<Group, 3> groups{Group{"left turns"}, Group{"right turns"}, Group{"straight"}};
+  for (std::size_t k = 0; k < bench.pairs.size(); ++k) {
+    if (!bench.pairs[k].sensor_valid) continue;
+    const Eigen::Isometry3d& T_true = bench.T_sensor0_sensor1_true[k];
+    const Eigen::Isometry3d E = T_true.inverse() * bench.pairs[k].T_sensor0_sensor1;
+    const Eigen::Vector3d rot_deg = truth.linear() * estimation::logSO3(E.linear()) / kDegToRad;
+    const double yaw_deg =
+        estimation::logSO3(truth.linear() * T_true.linear() * truth.linear().transpose()).z() / kDegToRad;
+    Group& g = groups[yaw_deg > 2.0 ? 0 : yaw_deg < -2.0 ? 1 : 2];
+    ++g.n;
+    g.sum_rot += rot_deg;
+    g.sum_rot2 += rot_deg.cwiseProduct(rot_deg);
+    g.sum_t += truth.linear() * E.translation() * 1e3;
+  }
+  std::cout << "# sensor motion error vs the simulator (robot frame): mean [sd] roll pitch yaw deg; mean x y z mm\n";
+  for (const Group& g : groups) {
+    if (g.n == 0) continue;
+    const double n = static_cast<double>(g.n);
+    const Eigen::Vector3d mean = g.sum_rot / n;
+    const Eigen::Vector3d sd = (g.sum_rot2 / n - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+    const Eigen::Vector3d t = g.sum_t / n;
+    std::cout << std::fixed << std::setprecision(3) << "#   " << std::left << std::setw(12) << g.name << std::right
+              << std::setw(5) << g.n << " pairs: " << mean.x() << " [" << sd.x() << "] " << mean.y() << " [" << sd.y()
+              << "] " << mean.z() << " [" << sd.z() << "]; " << std::setprecision(2) << t.x() << " " << t.y() << " "
+              << t.z() << "\n";
+  }
 }
 
 void printBenchRow(double duration_s, double driven_m, const cal::HandEyeResult& result, const Eigen::Isometry3d& truth,
@@ -464,12 +546,19 @@ void runBench(const BenchOptions& o) {
   const Eigen::Isometry3d truth = sim.T_robot_lidar();
   const Eigen::Isometry3d M0 = offsetGuess(truth);
   config.registration.sampling.voxel_m = o.voxel_m;
-  const BenchPairs bench = simulatePairs(sim, CloudMotion(config.registration, 0.3), M0, o);
+  const CloudMotion icp(config.registration, 0.3);
+  const BenchPairs bench =
+      simulatePairs(sim, o.sensor_motion == "truth" ? nullptr : &icp, o.deskew_true ? truth : M0, o);
   cal::HandEyeConfig solver;
+  solver.kernel = kernelNamed(o.kernel);
   std::cout << "# bench calibration: world " << o.world << ", seed " << o.seed << ", reference noise "
-            << o.reference_sigma_m * 1e3 << " mm / " << o.reference_sigma_deg << " deg per pose, voxel " << o.voxel_m
-            << " m\n# true T_robot_lidar: " << describePose(truth) << "\n# configured:        " << describePose(M0)
-            << "\n#   dur  driven  pairs  rej   dxy_mm    dz_mm  droll   dpitch  dyaw    drot    sd_xy   sd_yaw "
+            << o.reference_sigma_m * 1e3 << " mm / " << o.reference_sigma_deg << " deg per pose, sensor motion "
+            << o.sensor_motion << ", merge " << o.merge << ", voxel " << o.voxel_m << " m, kernel " << o.kernel
+            << (o.deskew_true ? ", deskew/merge through the true extrinsic" : "")
+            << "\n# true T_robot_lidar: " << describePose(truth) << "\n# configured:        " << describePose(M0)
+            << "\n";
+  if (o.sensor_motion == "icp") printSensorMotionError(bench, truth);
+  std::cout << "#   dur  driven  pairs  rej   dxy_mm    dz_mm  droll   dpitch  dyaw    drot    sd_xy   sd_yaw "
                " rms_mm\n";
   for (double duration : o.durations_s) {
     std::vector<cal::MotionPair> pairs;
@@ -489,6 +578,52 @@ void runBench(const BenchOptions& o) {
                "configuration's)\n";
 }
 
+// ---- bench calibration-tracker ----
+
+struct TrackerBenchOptions {
+  int trials = 200;
+  double noise_um = 50.0;  // per coordinate
+};
+
+// The tracker method on synthetic surveys (SyntheticTrackerSurvey: the
+// robot plate and bore, the VLP-16 base, rim and marks) with tracker noise:
+// the extrinsic's error against the known one over many noise draws.
+void runTrackerBench(const TrackerBenchOptions& o) {
+  cal::SyntheticTrackerSurvey survey;
+  survey.T_tracker_robot.translation() = Eigen::Vector3d(2.5, -1.0, -0.4);
+  survey.T_tracker_robot.linear() = Eigen::AngleAxisd(30.0 * kDegToRad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  survey.T_robot_sensor.translation() = Eigen::Vector3d(0.25, -0.02, 0.75);
+  survey.T_robot_sensor.linear() = (Eigen::AngleAxisd(-90.0 * kDegToRad, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(-0.8 * kDegToRad, Eigen::Vector3d::UnitY()) *
+                                    Eigen::AngleAxisd(1.5 * kDegToRad, Eigen::Vector3d::UnitX()))
+                                       .toRotationMatrix();
+  survey.noise_m = o.noise_um * 1e-6;
+  double sum_t2 = 0, max_t = 0, sum_r2 = 0, max_r = 0, sum_fit = 0;
+  std::size_t fits = 0;
+  for (int trial = 0; trial < o.trials; ++trial) {
+    survey.seed = static_cast<unsigned>(trial) + 1;
+    const cal::TrackerModelResult r = cal::calibrateFromTrackerModel(survey.measure(), survey.config());
+    const double dt = (r.T_robot_sensor.translation() - survey.T_robot_sensor.translation()).norm() * 1e6;
+    const double dr =
+        Eigen::AngleAxisd(r.T_robot_sensor.linear().transpose() * survey.T_robot_sensor.linear()).angle() / kDegToRad;
+    sum_t2 += dt * dt;
+    sum_r2 += dr * dr;
+    max_t = std::max(max_t, dt);
+    max_r = std::max(max_r, dr);
+    for (const auto& f : r.features) {
+      sum_fit += f.rms_m * 1e6;
+      ++fits;
+    }
+  }
+  const auto n = static_cast<double>(o.trials);
+  std::cout << std::fixed << std::setprecision(1) << "# bench calibration-tracker: " << o.trials
+            << " synthetic surveys, tracker noise " << o.noise_um << " um per coordinate\n"
+            << "translation error: rms " << std::sqrt(sum_t2 / n) << " um, max " << max_t << " um\n"
+            << std::setprecision(4) << "rotation error:    rms " << std::sqrt(sum_r2 / n) << " deg, max " << max_r
+            << " deg\n"
+            << std::setprecision(1) << "feature fit rms:   mean " << sum_fit / static_cast<double>(fits) << " um\n";
+}
+
 }  // namespace
 
 void addCalibrateCommand(CLI::App& app) {
@@ -506,6 +641,9 @@ void addCalibrateCommand(CLI::App& app) {
   h->add_option("--min-pair-m", he->gap.min_m, "a pair spans at least this much reference motion...")
       ->check(CLI::PositiveNumber);
   h->add_option("--min-pair-deg", he->gap.min_deg, "...or this much rotation")->check(CLI::PositiveNumber);
+  h->add_option("--merge", he->merge,
+                "clouds merged into each match target (the pair's first cloud and the ones before it)")
+      ->check(CLI::Range(1, 100));
   h->add_option("--voxel", he->voxel_m, "cloud voxel size, metres (overrides registration.sampling.voxel_m)")
       ->check(CLI::NonNegativeNumber);
   h->add_option("--min-fitness", he->min_fitness, "matches below this fitness are rejected")
@@ -547,7 +685,20 @@ void addBenchCalibrationCommand(CLI::App& bench) {
   cmd->add_option("--reference-sigma-m", o->reference_sigma_m, "reference pose noise, metres per axis");
   cmd->add_option("--reference-sigma-deg", o->reference_sigma_deg, "reference pose noise, degrees per axis");
   cmd->add_option("--voxel", o->voxel_m, "cloud voxel size, metres")->check(CLI::PositiveNumber);
+  cmd->add_option("--merge", o->merge, "sweeps merged into each match target")->check(CLI::Range(1, 100));
+  cmd->add_option("--sensor-motion", o->sensor_motion, "icp | truth (the simulator's: isolates the reference noise)")
+      ->check(CLI::IsMember({"icp", "truth"}));
+  cmd->add_option("--kernel", o->kernel, "robust kernel: huber | cauchy | none")
+      ->check(CLI::IsMember({"huber", "cauchy", "none"}));
+  cmd->add_flag("--deskew-true", o->deskew_true, "deskew and merge through the true extrinsic (diagnostic)");
   cmd->callback([o] { runBench(*o); });
+
+  auto t = std::make_shared<TrackerBenchOptions>();
+  auto* tracker = bench.add_subcommand("calibration-tracker", "tracker-model calibration on synthetic noisy surveys");
+  tracker->add_option("--trials", t->trials, "noise draws")->check(CLI::PositiveNumber);
+  tracker->add_option("--noise-um", t->noise_um, "tracker noise per coordinate, micrometres")
+      ->check(CLI::NonNegativeNumber);
+  tracker->callback([t] { runTrackerBench(*t); });
 }
 
 }  // namespace tslam::app::cli

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tslam/estimation/calibration/hand_eye.hpp"
+#include "tslam/estimation/calibration/motion_pairs.hpp"
 #include "tslam/estimation/lie.hpp"
 
 using namespace tslam;
@@ -38,11 +39,7 @@ struct Noise {
 };
 
 Eigen::Isometry3d noisy(const Eigen::Isometry3d& T, const Noise& n, std::mt19937& rng) {
-  std::normal_distribution<double> g(0.0, 1.0);
-  estimation::Vector6d xi;
-  for (int k = 0; k < 3; ++k) xi[k] = n.sigma_m * g(rng);
-  for (int k = 3; k < 6; ++k) xi[k] = n.sigma_deg * kDeg * g(rng);
-  return T * estimation::expSE3(xi);
+  return withPoseNoise(T, n.sigma_m, n.sigma_deg, rng);
 }
 
 // Consecutive motions of a robot that turns and drives (planar: yaw only on
@@ -213,4 +210,36 @@ TEST_CASE("directions are described in robot-frame words") {
   CHECK(describeDirection(d) == "rotation about robot z (yaw)");
   d << 0.7071, 0, 0, 0, 0.7071, 0;
   CHECK_THAT(describeDirection(d), Contains("tx") && Contains("ry"));
+}
+
+TEST_CASE("samples are paired with the next one the reference moved enough from") {
+  // 0.1 m steps forward, then turning on the spot in 2 deg steps.
+  std::vector<Eigen::Isometry3d> T_world_robot;
+  for (int i = 0; i <= 7; ++i) T_world_robot.push_back(pose(0.1 * i, 0, 0, 0, 0, 0));
+  for (int i = 1; i <= 6; ++i) T_world_robot.push_back(pose(0.7, 0, 0, 0, 0, 2.0 * i * kDeg));
+  const auto pairs = pairByMotion(T_world_robot, PairGap{0.25, 5.0});
+  using P = std::pair<std::size_t, std::size_t>;
+  // 0.3 m (0->3, 3->6), then 6->10: 0.1 m and 6 deg, then 10->13: 6 deg.
+  CHECK(pairs == std::vector<P>{{0, 3}, {3, 6}, {6, 10}, {10, 13}});
+  const MotionPair p =
+      referenceMotion(hal::timeFromSeconds(1.0), T_world_robot[3], hal::timeFromSeconds(2.0), T_world_robot[6]);
+  CHECK((p.T_robot0_robot1.translation() - Eigen::Vector3d(0.3, 0, 0)).norm() < 1e-12);
+  CHECK(p.t1 - p.t0 == hal::fromSeconds(1.0));
+  CHECK(pairByMotion({}, PairGap{}).empty());
+}
+
+TEST_CASE("pose noise is zero-mean with the given per-axis sigma") {
+  std::mt19937 rng(11);
+  double sum_x = 0, sum_x2 = 0, sum_yaw2 = 0;
+  const int n = 4000;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Isometry3d T = withPoseNoise(Eigen::Isometry3d::Identity(), 0.003, 0.05, rng);
+    sum_x += T.translation().x();
+    sum_x2 += T.translation().x() * T.translation().x();
+    const double yaw = estimation::logSO3(T.linear()).z() / kDeg;
+    sum_yaw2 += yaw * yaw;
+  }
+  CHECK(std::abs(sum_x / n) < 3 * 0.003 / std::sqrt(n));
+  CHECK(std::sqrt(sum_x2 / n) == Approx(0.003).epsilon(0.05));
+  CHECK(std::sqrt(sum_yaw2 / n) == Approx(0.05).epsilon(0.05));
 }

@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "tslam/estimation/calibration/synthetic_tracker.hpp"
 #include "tslam/estimation/calibration/tracker_model.hpp"
 
 using namespace tslam::estimation::calibration;
@@ -26,56 +27,19 @@ Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, 
   return T;
 }
 
-// The robot: a top plate 0.30 m above the floor origin, a 60 mm bore at the
-// centre, a mark 0.2 m ahead. The sensor (a VLP-16, 51.65 mm housing radius):
-// its base face, the rim 20 mm above it, a mark on +x, the top 72 mm above.
-struct Model {
-  Eigen::Isometry3d T_tracker_robot = pose(3.1, -1.2, -0.4, 0.2 * kDeg, -0.3 * kDeg, 37.0 * kDeg);
-  Eigen::Isometry3d T_robot_sensor = pose(0.25, -0.02, 0.75, 1.5 * kDeg, -0.8 * kDeg, -90.0 * kDeg);
-  TrackerModelConfig config() const {
-    TrackerModelConfig c;
-    c.robot.origin_offset_m = -0.30;
-    c.robot.circle_radius_m = 0.03;
-    c.sensor.circle_radius_m = 0.05165;
-    return c;
+// The synthetic survey, with poses slightly tilted so no angle is trivially 0.
+struct Model : SyntheticTrackerSurvey {
+  Model() {
+    T_tracker_robot = pose(3.1, -1.2, -0.4, 0.2 * kDeg, -0.3 * kDeg, 37.0 * kDeg);
+    T_robot_sensor = pose(0.25, -0.02, 0.75, 1.5 * kDeg, -0.8 * kDeg, -90.0 * kDeg);
+    noise_m = kTrackerNoise;
   }
 };
 
-class Measurer {
- public:
-  explicit Measurer(unsigned seed) : rng_(seed) {}
-  void add(std::vector<LabelledPoint>& out, const std::string& label, const Eigen::Isometry3d& T_tracker_body,
-           const Eigen::Vector3d& p_body) {
-    std::normal_distribution<double> g(0.0, kTrackerNoise);
-    const Eigen::Vector3d noise(g(rng_), g(rng_), g(rng_));
-    out.push_back({label, T_tracker_body * p_body + noise, out.size() + 2});  // line 1 is a header
-  }
-
- private:
-  std::mt19937 rng_;
-};
-
-void addBody(std::vector<LabelledPoint>& out, Measurer& m, const std::string& body, const Eigen::Isometry3d& T,
-             double face_half_m, double face_z, double radius, double rim_z, double mark_x, double z_mark) {
-  for (int i = -2; i <= 2; ++i)
-    for (int j = -2; j <= 2; ++j)
-      if (i * i + j * j > 1)  // around the centre, where the face is free
-        m.add(out, body + "_plane", T, {face_half_m * i / 2.0, face_half_m * j / 2.0, face_z});
-  for (int k = 0; k < 12; ++k) {
-    const double a = 2 * std::numbers::pi * k / 12.0;
-    m.add(out, body + "_circle", T, {radius * std::cos(a), radius * std::sin(a), rim_z});
-  }
-  for (int k = 0; k < 3; ++k) m.add(out, body + "_x_mark", T, {mark_x, 0.0, face_z});
-  if (z_mark != 0.0) m.add(out, body + "_z_mark", T, {0.0, 0.0, z_mark});
-}
-
-std::vector<LabelledPoint> measure(const Model& model, unsigned seed, bool sensor_z_mark = true) {
-  Measurer m(seed);
-  std::vector<LabelledPoint> points;
-  addBody(points, m, "robot", model.T_tracker_robot, 0.2, 0.30, 0.03, 0.30, 0.2, 0.0);
-  const Eigen::Isometry3d T_tracker_sensor = model.T_tracker_robot * model.T_robot_sensor;
-  addBody(points, m, "sensor", T_tracker_sensor, 0.05, 0.0, 0.05165, 0.02, 0.06, sensor_z_mark ? 0.072 : 0.0);
-  return points;
+std::vector<LabelledPoint> measure(Model model, unsigned seed, bool sensor_z_mark = true) {
+  model.seed = seed;
+  model.sensor_z_mark = sensor_z_mark;
+  return model.measure();
 }
 
 double rotationErrorDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
