@@ -72,6 +72,21 @@ void describe(ConfigVisitor& v, NeighbourMatchConfig& c) {
   v.field("max_correction_deg", c.max_correction_deg, "same, rotation", Range::positive());
 }
 
+void describe(ConfigVisitor& v, FeatureFallbackConfig& c) {
+  v.field("enabled", c.enabled, "feature registration (then ICP) where the guess is poor, gated against the guess");
+  v.field("basin_sigmas", c.basin_sigmas,
+          "a guess is poor when this many of its odometry sigmas exceed ICP's correspondence distance",
+          Range::positive());
+  v.field("on_icp_rejected", c.on_icp_rejected, "also try features when ICP from the guess failed or was rejected");
+  v.field("gate_chi2", c.gate_chi2,
+          "squared Mahalanobis distance from the guess (6 DoF) beyond which a feature match is aliased",
+          Range::positive());
+  v.field("gate_sigma_floor_m", c.gate_sigma_floor_m, "the gate's translation sigma is never below this",
+          Range::positive());
+  v.field("gate_sigma_floor_deg", c.gate_sigma_floor_deg, "the gate's rotation sigma is never below this",
+          Range::positive());
+}
+
 }  // namespace
 
 void describe(ConfigVisitor& v, PipelineConfig& c) {
@@ -91,6 +106,8 @@ void describe(ConfigVisitor& v, PipelineConfig& c) {
   v.section("doors", "section door recognition and anchoring (step 10)", [&] { describe(v, c.doors); });
   v.section("neighbours", "acceptance of matches against graph neighbours (step 9)",
             [&] { describe(v, c.neighbours); });
+  v.section("feature_fallback", "descriptor registration where ICP's guess is poor (steps 5 and 9)",
+            [&] { describe(v, c.feature_fallback); });
   v.field("optimise_every_keyframes", c.optimisation.every_keyframes,
           "incremental optimisation every N keyframes (and at each anchor)", Range::atLeast(1));
   v.field("gravity_prior", c.gravity_prior, "tie each keyframe's roll/pitch to the EKF's (which sees gravity)");

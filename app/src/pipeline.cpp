@@ -51,6 +51,14 @@ Matrix6d tangentToG2o(const Matrix6d& information_tangent) {
   return m.asDiagonal() * information_tangent * m.asDiagonal();
 }
 
+// The information of an isotropic guess (tangent convention).
+Matrix6d priorInformation(const GuessUncertainty& guess) {
+  Matrix6d information = Matrix6d::Zero();
+  information.diagonal().head<3>().setConstant(1 / (guess.sigma_m * guess.sigma_m));
+  information.diagonal().tail<3>().setConstant(1 / (guess.sigma_rad * guess.sigma_rad));
+  return information;
+}
+
 // Symmetric, with the round-off of the projections above (eigenvalues of
 // -1e-12 where a direction got no information) clamped to zero.
 Matrix6d positiveSemiDefinite(const Matrix6d& information) {
@@ -116,7 +124,10 @@ Pipeline::Pipeline(PipelineSetup setup)
       selector_(setup_.pipeline.keyframes),
       store_(setup_.keyframe_folder, setup_.pipeline.cloud_cache, normals_),
       graph_(graph::Dimension::kSE3),
-      doors_(setup_.doors, setup_.pipeline.doors) {}
+      doors_(setup_.doors, setup_.pipeline.doors) {
+  if (setup_.pipeline.feature_fallback.enabled)
+    fallback_.emplace(setup_.pipeline.feature_fallback, setup_.registration.features, setup_.registration.icp);
+}
 
 Pipeline::~Pipeline() = default;
 
@@ -180,8 +191,7 @@ registration::PointCloud Pipeline::toRobotFrame(const Cloud& cloud) {
   StopWatch watch(timing_.deskew_ms);
   if (cloud.frame) return rgbdToRobot(*cloud.frame, T_robot_camera_, setup_.pipeline.camera_pixel_stride);
   PoseLookup lookup;
-  if (setup_.pipeline.deskew)
-    lookup = [this](hal::Time t) { return motion_.poseAt(t); };
+  if (setup_.pipeline.deskew) lookup = [this](hal::Time t) { return motion_.poseAt(t); };
   return lidarToRobot(*cloud.scan, T_robot_lidar_, lookup);
 }
 
@@ -214,15 +224,48 @@ registration::PointCloud Pipeline::withRecentScans(const registration::PointClou
 Pipeline::Match Pipeline::matchWithPrior(const registration::PreparedCloud& source,
                                          const registration::PreparedCloud& target,
                                          const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const {
-  const auto& d = setup_.pipeline.degeneracy;
-  const double sigma_t = d.odom_sigma_base_m + d.odom_sigma_per_m * path_distance_m;
-  const double sigma_r = (d.odom_sigma_base_deg + d.odom_sigma_deg_per_m * path_distance_m) * kDegToRad;
   Match match;
-  match.prior_information.diagonal() << 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t), 1 / (sigma_t * sigma_t),
-      1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r), 1 / (sigma_r * sigma_r);
+  match.prior_information = priorInformation(odometryUncertainty(setup_.pipeline.degeneracy, path_distance_m));
   std::optional<registration::MotionPrior> prior;
-  if (d.handle) prior = registration::MotionPrior{T_target_source_guess, match.prior_information};
+  if (setup_.pipeline.degeneracy.handle)
+    prior = registration::MotionPrior{T_target_source_guess, match.prior_information};
   match.result = registration_->align(source, target, T_target_source_guess, prior);
+  return match;
+}
+
+Pipeline::Match Pipeline::matchGuarded(graph::VertexId source_id, const registration::PreparedCloud& source,
+                                       graph::VertexId target_id, const registration::PreparedCloud& target,
+                                       const Eigen::Isometry3d& T_target_source_guess, double path_distance_m,
+                                       const GuessUncertainty& guess,
+                                       const std::function<bool(const Match&)>& acceptable) {
+  const auto features = [&](bool poor) {
+    return matchFeatures(source_id, source, target_id, target, T_target_source_guess, path_distance_m, guess, poor);
+  };
+  const bool poor =
+      fallback_ && guessIsPoor(guess, setup_.registration.icp.max_correspondence_distance_m, fallback_->config());
+  if (poor)
+    if (auto match = features(true)) return *match;
+  Match icp = matchWithPrior(source, target, T_target_source_guess, path_distance_m);
+  if (!fallback_ || poor || !fallback_->config().on_icp_rejected || acceptable(icp)) return icp;
+  if (auto match = features(false)) return *match;
+  return icp;
+}
+
+std::optional<Pipeline::Match> Pipeline::matchFeatures(
+    graph::VertexId source_id, const registration::PreparedCloud& source, graph::VertexId target_id,
+    const registration::PreparedCloud& target, const Eigen::Isometry3d& T_target_source_guess, double path_distance_m,
+    const GuessUncertainty& guess, bool poor_guess) {
+  Match match;
+  match.prior_information = priorInformation(odometryUncertainty(setup_.pipeline.degeneracy, path_distance_m));
+  std::optional<registration::MotionPrior> prior;
+  if (setup_.pipeline.degeneracy.handle)
+    prior = registration::MotionPrior{T_target_source_guess, match.prior_information};
+  const auto outcome =
+      fallback_->align(source_id, source, target_id, target, T_target_source_guess, guess, prior, poor_guess);
+  stats_.feature_fallback = fallback_->stats();
+  if (outcome.verdict != FallbackVerdict::accepted) return std::nullopt;
+  match.result = outcome.result;
+  match.from_features = true;
   return match;
 }
 
@@ -236,8 +279,8 @@ SmsVerdict Pipeline::judgeSms(const Match& match, const Eigen::Isometry3d& T_pre
   if (ft.check_planar_motion &&
       tiltAngle(r.T_target_source.linear(), T_prev_cur_ekf.linear()) > ft.max_out_of_plane_deg * kDegToRad)
     return SmsVerdict::out_of_plane;
-  // (a) agreement with the EKF increment.
-  if (ft.check_ekf_agreement) {
+  // (a) agreement with the EKF increment (the feature fallback's gate instead).
+  if (ft.check_ekf_agreement && !match.from_features) {
     const Eigen::Isometry3d T_diff = T_prev_cur_ekf.inverse() * r.T_target_source;
     if (T_diff.translation().norm() > ft.max_ekf_disagreement_m ||
         rotationAngle(T_diff) > ft.max_ekf_disagreement_deg * kDegToRad)
@@ -289,6 +332,8 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   const Eigen::Isometry3d T_prev_cur_ekf = T_motion_previous_.inverse() * T_motion_robot;
   T_motion_previous_ = T_motion_robot;
   record.distance_m = first ? 0.0 : keyframes_.back().distance_m + T_prev_cur_ekf.translation().norm();
+  record.distance_since_anchor_m =
+      first ? 0.0 : keyframes_.back().distance_since_anchor_m + T_prev_cur_ekf.translation().norm();
 
   // Steps 3-4: acquire the cloud, deskewed, in the robot frame (calibrated
   // extrinsic), with the scans since the previous keyframe.
@@ -307,7 +352,10 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   if (!first) {
     {
       StopWatch watch(timing_.sms_ms);
-      sms = matchWithPrior(*prepared, *previous_cloud_, T_prev_cur_ekf, T_prev_cur_ekf.translation().norm());
+      const double step_m = T_prev_cur_ekf.translation().norm();
+      sms = matchGuarded(id, *prepared, id - 1, *previous_cloud_, T_prev_cur_ekf, step_m,
+                         odometryUncertainty(setup_.pipeline.degeneracy, step_m),
+                         [&](const Match& m) { return judgeSms(m, T_prev_cur_ekf) == SmsVerdict::accepted; });
     }
     record.sms = judgeSms(sms, T_prev_cur_ekf);
     record.degenerate = sms.result.ok() && sms.result.degenerate();
@@ -366,6 +414,7 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
       prior.kernel = setup_.graph.prior_kernel.kernel();
       graph_.addPrior(prior);
       keyframes_.back().door_id = anchor->door_id;
+      keyframes_.back().distance_since_anchor_m = 0.0;
       anchored = true;
     }
   }
@@ -415,15 +464,26 @@ void Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const r
     ++stats_.neighbour_attempts;
     const auto target = store_.get(neighbour.id);
     const Eigen::Isometry3d guess = graph_.estimate(neighbour.id).inverse() * graph_.estimate(id);
-    const double path_m = keyframes_.back().distance_m - keyframes_[static_cast<std::size_t>(neighbour.id)].distance_m;
-    const Match match = matchWithPrior(*cloud, *target, guess, std::abs(path_m));
-    const auto& r = match.result;
-    const Eigen::Isometry3d correction = guess.inverse() * r.T_target_source;
-    if (!r.ok() || r.fitness < limits.min_fitness || correction.translation().norm() > limits.max_correction_m ||
-        rotationAngle(correction) > limits.max_correction_deg * kDegToRad) {
+    const auto& earlier = keyframes_[static_cast<std::size_t>(neighbour.id)];
+    const double path_m = keyframes_.back().distance_m - earlier.distance_m;
+    // The guess's drift: over the path between them, or since their anchors.
+    const double drift_path_m =
+        std::min(std::abs(path_m), keyframes_.back().distance_since_anchor_m + earlier.distance_since_anchor_m);
+    // The feature fallback's gate replaces the correction limits.
+    const auto acceptable = [&](const Match& m) {
+      const auto& r = m.result;
+      const Eigen::Isometry3d correction = guess.inverse() * r.T_target_source;
+      return r.ok() && r.fitness >= limits.min_fitness &&
+             (m.from_features || (correction.translation().norm() <= limits.max_correction_m &&
+                                  rotationAngle(correction) <= limits.max_correction_deg * kDegToRad));
+    };
+    const Match match = matchGuarded(id, *cloud, neighbour.id, *target, guess, std::abs(path_m),
+                                     odometryUncertainty(setup_.pipeline.degeneracy, drift_path_m), acceptable);
+    if (!acceptable(match)) {
       ++stats_.neighbour_rejected;
       continue;
     }
+    const auto& r = match.result;
     // A neighbour far back along the path is a loop closure: it may be false,
     // so it gets the loop-closure kernel.
     const bool loop_closure = std::abs(path_m) > 3.0 * std::max(neighbour.distance_m, 5.0);

@@ -299,6 +299,12 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
               {"degenerate_matches", p.degenerate_matches}};
   j["neighbours"] = {
       {"attempts", p.neighbour_attempts}, {"edges", p.neighbour_edges}, {"rejected", p.neighbour_rejected}};
+  j["feature_fallback"] = {{"tries", p.feature_fallback.tries},
+                           {"poor_guess", p.feature_fallback.poor_guess},
+                           {"accepted", p.feature_fallback.accepted},
+                           {"unreliable", p.feature_fallback.unreliable},
+                           {"rejected_aliased", p.feature_fallback.rejected_aliased},
+                           {"rejected_ambiguous", p.feature_fallback.rejected_ambiguous}};
   j["processing_s"] = s.processing_s;
   j["source_s"] = s.source_s;
   j["realtime_factor"] = s.realtime_factor;

@@ -196,6 +196,14 @@ FeatureCloud computeFeatures(const PreparedCloud& cloud, const FeatureConfig& co
   return out;
 }
 
+double guessDistanceSquared(const Eigen::Isometry3d& T_guess, const Eigen::Isometry3d& T_candidate, double sigma_m,
+                            double sigma_rad) {
+  const Eigen::Isometry3d T_diff = T_guess.inverse() * T_candidate;
+  const double dt = T_diff.translation().norm() / sigma_m;
+  const double dr = Eigen::AngleAxisd(T_diff.rotation()).angle() / sigma_rad;
+  return dt * dt + dr * dr;
+}
+
 FeatureMatch matchFeatures(const FeatureCloud& source, const FeatureCloud& target, const FeatureConfig& config) {
   const auto start = Clock::now();
   FeatureMatch match;

@@ -6,6 +6,7 @@ tslam_add_test_suite(tslam_app_tests
     test_door.cpp
     test_keyframes.cpp
     test_survey.cpp
+    test_feature_fallback.cpp
     test_cli_eval.cpp
     test_cli_log.cpp
     test_cli_carmen.cpp

@@ -9,10 +9,12 @@
 //     CPU of the global stage (normals, key points/features of both clouds,
 //     matching, robust fit), one thread.
 //  2. The simulated ring tunnel (hal::sim), whose magnet lattice repeats
-//     every 32 m: pairs of VLP-16-like scans a few metres apart, the source
-//     at any heading; how often the match is right, off by a lattice period
-//     (aliased), otherwise wrong, or declared unreliable.
-//   tslam_features_bench [trials] [tunnel_pairs]   (data: TSLAM_DATA_DIR)
+//     every 32 m: pairs of keyframe clouds (merged VLP-16-like scans) a few
+//     metres apart, the source at any heading; how often the match is right,
+//     off by a lattice period (aliased), at zero axial shift, otherwise
+//     wrong, or declared unreliable, and how many the pipeline's gate keeps.
+//   tslam_features_bench [trials] [tunnel_pairs] [scans_per_cloud] [drift_m]
+//   (data: TSLAM_DATA_DIR)
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -39,6 +41,8 @@ namespace {
 namespace reg = tslam::registration;
 
 constexpr double kVoxel = 0.25;
+// app/src/feature_fallback.cpp's ambiguity margin (fitness).
+constexpr double kAmbiguityFitness = 0.05;
 
 double cpuMs() {
   timespec ts{};
@@ -228,62 +232,122 @@ reg::PointCloud castScan(const hal::sim::World& world, const Eigen::Isometry3d& 
   return cloud;
 }
 
-void tunnelStudy(int pairs) {
+// A keyframe-like cloud as the pipeline builds it: the scan at `chainage`
+// merged with the `scans` - 1 scans before it, 0.15 m apart (1.5 m/s at
+// 10 Hz), all in the newest scan's sensor frame, sensor at `heading`.
+reg::PointCloud keyframeCloud(const hal::sim::World& world, double chainage, double heading, int scans,
+                              std::mt19937_64& rng, Eigen::Isometry3d& T_world_sensor) {
+  const hal::sim::SimConfig sim;
+  auto sensorAt = [&](double s) {
+    return world.T_world_reference(s) * Eigen::Translation3d(0.0, sim.ring.path_lateral_offset_m, 0.75) *
+           Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ());
+  };
+  T_world_sensor = sensorAt(chainage);
+  reg::PointCloud merged;
+  for (int j = 0; j < scans; ++j) {
+    const Eigen::Isometry3d T_world_scan = sensorAt(chainage - 0.15 * j);
+    const Eigen::Isometry3f T_keyframe_scan = (T_world_sensor.inverse() * T_world_scan).cast<float>();
+    for (const auto& p : castScan(world, T_world_scan, rng).positions) merged.positions.push_back(T_keyframe_scan * p);
+  }
+  return merged;
+}
+
+// What became of one pair, before and after the pipeline's gate.
+struct TunnelTally {
+  int right = 0, aliased = 0, zero_shift = 0, wrong = 0, unreliable = 0;
+  int right_kept = 0, aliased_kept = 0, zero_shift_kept = 0, wrong_kept = 0;
+  int ambiguous = 0;  // refused because ICP from the guess fits as well elsewhere
+  // Zero-shift matches: their fitness/RMSE, and ICP's from the truth (and how far it slid).
+  double zero_fitness = 0, zero_rmse = 0, truth_fitness = 0, truth_rmse = 0, truth_drift = 0;
+};
+
+// Pairs of keyframe clouds 1..10 m apart along the ring, the source at any
+// heading; each feature match is classified against the truth (right: within
+// 0.5 m / 2 deg; aliased: a whole number of lattice periods off along the
+// axis; zero shift: at the target's own chainage) and then gated as the
+// pipeline does (docs/pipeline.md, feature fallback): against a guess drawn
+// around the truth with the odometry's uncertainty over `drift_m` of travel.
+void tunnelStudy(int pairs, int scans, double drift_m) {
   const hal::sim::SimConfig sim;
   const hal::sim::World world(sim);
   const double period = sim.ring.half_cell_m;
+  // The pipeline's defaults: degeneracy.odom_sigma_*, feature_fallback.gate_chi2.
+  const double sigma_m = 0.01 + 0.02 * drift_m, sigma_rad = (0.1 + 0.2 * drift_m) * M_PI / 180.0, gate_chi2 = 16.8;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
   const reg::FeatureRegistration method(ourConfig(), icpConfig());
-  int right = 0, aliased = 0, wrong = 0, rejected = 0, rejected_ambiguous = 0, runner_up_alias = 0;
+  reg::SamplingConfig sampling;
+  sampling.voxel_m = kVoxel;
+  TunnelTally n;
   double cpu = 0;
   for (int i = 0; i < pairs; ++i) {
     const double chainage = world.referenceLength() * unit(rng);
     const double step = 1.0 + 9.0 * unit(rng);  // the source is this far ahead along the tunnel
-    auto sensorAt = [&](double s) {
-      return world.T_world_reference(s) * Eigen::Translation3d(0.0, sim.ring.path_lateral_offset_m, 0.75);
-    };
-    const Eigen::Isometry3d T_world_target = sensorAt(chainage);
-    // The source sensor at any heading.
-    const Eigen::Isometry3d T_world_source =
-        sensorAt(chainage + step) * Eigen::AngleAxisd(2 * M_PI * unit(rng), Eigen::Vector3d::UnitZ());
-    const auto source = reg::PreparedCloud::build(castScan(world, T_world_source, rng), reg::SamplingConfig{}, {});
-    const auto target = reg::PreparedCloud::build(castScan(world, T_world_target, rng), reg::SamplingConfig{}, {});
+    Eigen::Isometry3d T_world_target, T_world_source;
+    const auto target =
+        reg::PreparedCloud::build(keyframeCloud(world, chainage, 0.0, scans, rng, T_world_target), sampling, {});
+    const auto source = reg::PreparedCloud::build(
+        keyframeCloud(world, chainage + step, 2 * M_PI * unit(rng), scans, rng, T_world_source), sampling, {});
     const Eigen::Isometry3d T_truth = T_world_target.inverse() * T_world_source;
     const double t0 = cpuMs();
-    const reg::FeatureCloud fs = reg::computeFeatures(source, ourConfig());
-    const reg::FeatureCloud ft = reg::computeFeatures(target, ourConfig());
-    const auto alignment = method.alignFeatures(source, fs, target, ft);
+    const auto alignment = method.alignFeatures(source, reg::computeFeatures(source, ourConfig()), target,
+                                                reg::computeFeatures(target, ourConfig()));
     cpu += cpuMs() - t0;
-    // Along-tunnel error, in lattice periods.
-    auto periodsOff = [&](const Eigen::Isometry3d& T) {
-      return (T.translation() - T_truth.translation()).x() / period;
-    };
-    if (alignment.coarse.runner_up_inliers > 0) {
-      const double k = periodsOff(alignment.coarse.T_runner_up);
-      runner_up_alias += std::abs(k - std::round(k)) * period < 2.0 && std::round(k) != 0.0;
-    }
     if (!alignment.refined.ok()) {
-      ++rejected;
-      rejected_ambiguous += alignment.coarse.failure.rfind("ambiguous", 0) == 0;
+      ++n.unreliable;
       continue;
     }
-    const auto e = reg::poseError(alignment.refined.T_target_source, T_truth);
-    const double k = periodsOff(alignment.refined.T_target_source);
-    if (e.translation_m < 0.5 && e.rotation_deg < 2.0)
-      ++right;
-    else if (std::round(k) != 0.0 && std::abs(k - std::round(k)) * period < 2.0)
-      ++aliased;
-    else
-      ++wrong, std::printf("  wrong: %.2f m / %.1f deg off (%.2f periods along the axis)\n", e.translation_m,
-                           e.rotation_deg, k);
+    const Eigen::Isometry3d& T = alignment.refined.T_target_source;
+    const auto e = reg::poseError(T, T_truth);
+    const double k = (T.translation() - T_truth.translation()).x() / period;  // target x: along the tunnel
+    const Eigen::Isometry3d T_guess =
+        T_truth * reg::expSE3((reg::Vector6d() << sigma_m * normal(rng), sigma_m * normal(rng), sigma_m * normal(rng),
+                               sigma_rad * normal(rng), sigma_rad * normal(rng), sigma_rad * normal(rng))
+                                  .finished());
+    // The pipeline's ambiguity check: ICP from the guess itself fitting as
+    // well somewhere else (beyond the gate's 0.1 m floor).
+    const auto from_guess = reg::IcpRegistration(icpConfig()).align(source, target, T_guess);
+    const bool ambiguous = from_guess.ok() && from_guess.fitness >= alignment.refined.fitness - kAmbiguityFitness &&
+                           reg::poseError(from_guess.T_target_source, T).translation_m > 0.1;
+    const bool kept = reg::guessDistanceSquared(T_guess, T, sigma_m, sigma_rad) <= gate_chi2 && !ambiguous;
+    n.ambiguous += ambiguous;
+    if (e.translation_m < 0.5 && e.rotation_deg < 2.0) {
+      ++n.right, n.right_kept += kept;
+    } else if (std::round(k) != 0.0 && std::abs(k - std::round(k)) * period < 2.0) {
+      ++n.aliased, n.aliased_kept += kept;
+    } else if (std::abs(T.translation().x()) < 0.5) {
+      ++n.zero_shift, n.zero_shift_kept += kept;
+      // Does the truth fit better? ICP from the truth, against the match.
+      const auto from_truth = reg::IcpRegistration(icpConfig()).align(source, target, T_truth);
+      n.zero_fitness += alignment.refined.fitness, n.zero_rmse += alignment.refined.rmse_m;
+      n.truth_fitness += from_truth.fitness, n.truth_rmse += from_truth.rmse_m;
+      n.truth_drift += reg::poseError(from_truth.T_target_source, T_truth).translation_m;
+    } else {
+      ++n.wrong, n.wrong_kept += kept;
+      std::printf("  wrong: %.2f m / %.1f deg off (%.2f periods along the axis)\n", e.translation_m, e.rotation_deg, k);
+    }
   }
-  std::printf("\nsimulated ring tunnel (%.0f m lattice), %d scan pairs 1..10 m apart, source at any heading\n", period,
-              pairs);
   std::printf(
-      "accepted right %d, accepted aliased (k x %.0f m off) %d, accepted otherwise wrong %d, "
-      "no reliable match %d (of which ambiguous %d); runner-up was an alias in %d; %.1f ms CPU per pair\n",
-      right, period, aliased, wrong, rejected, rejected_ambiguous, runner_up_alias, cpu / pairs);
+      "\nsimulated ring tunnel (%.0f m lattice): %d pairs of %d-scan keyframe clouds 1..10 m apart, source at any "
+      "heading; %.1f ms CPU per pair\n",
+      period, pairs, scans, cpu / pairs);
+  std::printf("gate: guess = truth + odometry noise over %.0f m (sigma %.2f m, %.1f deg), chi2 <= %.1f\n", drift_m,
+              sigma_m, sigma_rad * 180.0 / M_PI, gate_chi2);
+  std::printf("%-28s %8s %8s\n", "feature match", "pairs", "kept");
+  std::printf("%-28s %8d %8d\n", "right", n.right, n.right_kept);
+  std::printf("%-28s %8d %8d\n", "aliased (k x period)", n.aliased, n.aliased_kept);
+  std::printf("%-28s %8d %8d\n", "zero axial shift", n.zero_shift, n.zero_shift_kept);
+  std::printf("%-28s %8d %8d\n", "otherwise wrong", n.wrong, n.wrong_kept);
+  std::printf("%-28s %8d %8s\n", "no reliable match", n.unreliable, "-");
+  std::printf("(of the reliable ones, %d refused as ambiguous: ICP from the guess fits within %.2f elsewhere)\n",
+              n.ambiguous, kAmbiguityFitness);
+  if (n.zero_shift > 0)
+    std::printf(
+        "zero-shift matches: fitness %.3f, rmse %.3f m (mean); ICP from the truth on the same pairs: fitness %.3f, "
+        "rmse %.3f m, slid %.2f m from it\n",
+        n.zero_fitness / n.zero_shift, n.zero_rmse / n.zero_shift, n.truth_fitness / n.zero_shift,
+        n.truth_rmse / n.zero_shift, n.truth_drift / n.zero_shift);
 }
 
 }  // namespace
@@ -294,10 +358,12 @@ int main(int argc, char** argv) {
   using namespace tslam::registration::bench;
   const int trials = argc > 1 ? std::atoi(argv[1]) : 30;
   const int pairs = argc > 2 ? std::atoi(argv[2]) : 40;
+  const int scans = argc > 3 ? std::atoi(argv[3]) : 8;           // scans merged per keyframe cloud (the pipeline's 8)
+  const double drift_m = argc > 4 ? std::atof(argv[4]) : 100.0;  // odometry travel behind the gate's guess
   if (const auto data = dataDir(); data && trials > 0)
     kittiStudy(*data, trials);
   else
     std::printf("kitti_pair: skipped (no trials, or data not found: set TSLAM_DATA_DIR)\n");
-  if (pairs > 0) tunnelStudy(pairs);
+  if (pairs > 0) tunnelStudy(pairs, std::max(1, scans), drift_m);
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 
 #include "tslam/app/continuous_odometry.hpp"
 #include "tslam/app/door_anchoring.hpp"
+#include "tslam/app/feature_fallback.hpp"
 #include "tslam/app/keyframe_selector.hpp"
 #include "tslam/app/keyframe_store.hpp"
 #include "tslam/app/pipeline_config.hpp"
@@ -46,7 +48,8 @@ struct KeyframeRecord {
   Eigen::Isometry3d T_world_robot_ekf = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_world_robot_sms = Eigen::Isometry3d::Identity();
   Matrix6d ekf_covariance = Matrix6d::Zero();
-  double distance_m = 0.0;  // travelled since the start (EKF)
+  double distance_m = 0.0;               // travelled since the start (EKF)
+  double distance_since_anchor_m = 0.0;  // travelled since the start or the last door anchor
   SmsVerdict sms = SmsVerdict::first_keyframe;
   bool degenerate = false;  // the SMS match had unconstrained directions
   int neighbour_edges = 0;
@@ -70,6 +73,7 @@ struct PipelineStats {
   std::uint64_t degenerate_matches = 0;
   std::uint64_t neighbour_attempts = 0, neighbour_edges = 0, neighbour_rejected = 0, loop_closures = 0;
   std::uint64_t optimisations = 0;
+  FeatureFallbackStats feature_fallback;
 };
 
 class Pipeline {
@@ -109,6 +113,7 @@ class Pipeline {
   struct Match {
     registration::RegistrationResult result;
     Matrix6d prior_information = Matrix6d::Zero();
+    bool from_features = false;  // the feature fallback's, accepted by its gate
   };
 
   void processReadyClouds(bool flush);
@@ -120,6 +125,17 @@ class Pipeline {
                                            const Eigen::Isometry3d& T_motion_robot);
   Match matchWithPrior(const registration::PreparedCloud& source, const registration::PreparedCloud& target,
                        const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const;
+  // Features first where the guess is poor; ICP from the guess otherwise (or
+  // when features give nothing usable); features again when that ICP is not
+  // `acceptable` (feature_fallback.on_icp_rejected).
+  Match matchGuarded(graph::VertexId source_id, const registration::PreparedCloud& source, graph::VertexId target_id,
+                     const registration::PreparedCloud& target, const Eigen::Isometry3d& T_target_source_guess,
+                     double path_distance_m, const GuessUncertainty& guess,
+                     const std::function<bool(const Match&)>& acceptable);
+  std::optional<Match> matchFeatures(graph::VertexId source_id, const registration::PreparedCloud& source,
+                                     graph::VertexId target_id, const registration::PreparedCloud& target,
+                                     const Eigen::Isometry3d& T_target_source_guess, double path_distance_m,
+                                     const GuessUncertainty& guess, bool poor_guess);
   SmsVerdict judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const;
   Matrix6d edgeInformation(const Match& match, bool use_match, const Matrix6d& information_degenerate) const;
   void addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance);
@@ -134,6 +150,7 @@ class Pipeline {
   // increment (keyframes, deskew, merge, SMS guess) is taken on it.
   ContinuousOdometry motion_;
   std::unique_ptr<registration::Registration> registration_;
+  std::optional<FeatureFallback> fallback_;  // when feature_fallback.enabled
   registration::SamplingConfig sampling_;
   registration::NormalConfig normals_;
   KeyframeSelector selector_;

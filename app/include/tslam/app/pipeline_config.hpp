@@ -90,6 +90,26 @@ struct NeighbourMatchConfig {
   double max_correction_deg = 10.0;
 };
 
+// Feature registration (ISS + FPFH + RANSAC, refined by ICP) where the
+// guess is poor, gated against the guess (app/src/feature_fallback.cpp,
+// docs/pipeline.md "Feature fallback").
+struct FeatureFallbackConfig {
+  bool enabled = false;
+  // A guess is poor when its standard deviation (degeneracy.odom_sigma_*
+  // over the path between the two keyframes) times this exceeds ICP's
+  // correspondence distance (its basin): features are then tried first.
+  double basin_sigmas = 3.0;
+  // Also try features when ICP from the guess failed or was rejected.
+  bool on_icp_rejected = true;
+  // The refined result is kept only when its squared Mahalanobis distance
+  // from the guess (6 DoF) is below this (chi-square, 6 dof, 99%: 16.8);
+  // otherwise it is an aliased solution (a lattice period off) and dropped.
+  double gate_chi2 = 16.8;
+  // The guess's standard deviations in the gate are never below these.
+  double gate_sigma_floor_m = 0.1;
+  double gate_sigma_floor_deg = 1.0;
+};
+
 struct OptimisationConfig {
   int every_keyframes = 10;  // incremental optimisation every N keyframes (and at each anchor)
 };
@@ -111,6 +131,7 @@ struct PipelineConfig {
   DegeneracyConfig degeneracy;
   DoorConfig doors;
   NeighbourMatchConfig neighbours;
+  FeatureFallbackConfig feature_fallback;
   OptimisationConfig optimisation;
   // Each keyframe's roll/pitch tied to the EKF's (which sees gravity).
   bool gravity_prior = true;

@@ -103,6 +103,14 @@ struct FeatureMatch {
 
 FeatureMatch matchFeatures(const FeatureCloud& source, const FeatureCloud& target, const FeatureConfig& config);
 
+// The gate a guess-free match must pass before it replaces a guess with
+// isotropic standard deviations sigma_m / sigma_rad: the squared Mahalanobis
+// distance of T_candidate from T_guess (the translation and rotation angle of
+// T_guess^-1 * T_candidate). An aliased match, a lattice period off, is far
+// outside it unless the guess is that uncertain.
+double guessDistanceSquared(const Eigen::Isometry3d& T_guess, const Eigen::Isometry3d& T_candidate, double sigma_m,
+                            double sigma_rad);
+
 // The coarse match and, when it is reliable, the ICP refinement from it.
 struct FeatureAlignment {
   FeatureMatch coarse;
