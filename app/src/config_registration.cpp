@@ -15,6 +15,17 @@ r::RobustKernel kernelFromName(const std::string& name) {
   return name == "huber" ? r::RobustKernel::Huber : name == "cauchy" ? r::RobustKernel::Cauchy : r::RobustKernel::None;
 }
 
+std::string metricName(r::IcpMetric m) {
+  return m == r::IcpMetric::PointToPoint ? "point_to_point"
+         : m == r::IcpMetric::Symmetric  ? "symmetric"
+                                         : "point_to_plane";
+}
+r::IcpMetric metricFromName(const std::string& name) {
+  return name == "point_to_point" ? r::IcpMetric::PointToPoint
+         : name == "symmetric"    ? r::IcpMetric::Symmetric
+                                  : r::IcpMetric::PointToPlane;
+}
+
 void describe(ConfigVisitor& v, r::FloorConfig& c) {
   v.field("ransac_iterations", c.ransac_iterations, "plane hypotheses drawn", Range::atLeast(1));
   v.field("distance_m", c.distance_m, "a point this close to the plane is floor", Range::positive());
@@ -48,9 +59,10 @@ void describe(ConfigVisitor& v, r::NormalConfig& c) {
 }
 
 void describe(ConfigVisitor& v, r::IcpConfig& c) {
-  std::string metric = c.metric == r::IcpMetric::PointToPoint ? "point_to_point" : "point_to_plane";
-  v.choice("metric", metric, {"point_to_plane", "point_to_point"}, "ICP error metric");
-  c.metric = metric == "point_to_point" ? r::IcpMetric::PointToPoint : r::IcpMetric::PointToPlane;
+  std::string metric = metricName(c.metric);
+  v.choice("metric", metric, {"point_to_plane", "point_to_point", "symmetric"},
+           "ICP error metric (symmetric: along the mean of both normals, unbiased on curved walls)");
+  c.metric = metricFromName(metric);
   v.field("max_correspondence_distance_m", c.max_correspondence_distance_m,
           "nearest target point farther than this: no correspondence", Range::positive());
   v.field("max_normal_angle_deg", c.max_normal_angle_deg,

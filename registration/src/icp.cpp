@@ -3,6 +3,9 @@
 // [rho; w] in the source frame: for p' = R p + t,
 //   d p' / d rho = R,   d p' / d w = -R [p]x,
 // so the point-to-plane row n^T (R p + t - q) has J = [m; p x m], m = R^T n.
+// The symmetric row (R n_p + n_q)^T (R p + t - q) / 2 also turns the source
+// normal, d (R n_p) / d w = -R [n_p]x, which adds n_p x (R^T d) / 2 to the
+// rotation part, d = R p + t - q.
 #include "tslam/registration/icp.hpp"
 
 #include <Eigen/Cholesky>
@@ -83,17 +86,21 @@ class Linearisation {
     const Eigen::Vector3d q = target_.positions()[nb.index].cast<double>();
     const Eigen::Vector3d n = target_.normals()[nb.index].cast<double>();
     if (!compatible(T, i, nb.index, n)) return;
-    if (c_.metric == IcpMetric::PointToPlane)
-      addPlaneResidual(T, p, p_target, q, n, acc);
-    else
-      addPointResidual(T, p, p_target, q, acc);
+    switch (c_.metric) {
+      case IcpMetric::PointToPlane: addPlaneResidual(T, p, p_target, q, n, acc); return;
+      case IcpMetric::Symmetric:
+        addSymmetricResidual(T, p, source_.normals()[i].cast<double>(), p_target, q, n, acc);
+        return;
+      case IcpMetric::PointToPoint: addPointResidual(T, p, p_target, q, acc); return;
+    }
   }
 
   bool compatible(const Eigen::Isometry3d& T, std::size_t i, std::size_t j, const Eigen::Vector3d& n_target) const {
-    if (c_.metric == IcpMetric::PointToPlane) {
-      if (n_target.squaredNorm() == 0.0 || target_.planarity()[j] < c_.min_target_planarity) return false;
-    }
-    if (min_cos_ < -1.0) return true;
+    const bool plane_metric = c_.metric != IcpMetric::PointToPoint;
+    if (plane_metric && (n_target.squaredNorm() == 0.0 || target_.planarity()[j] < c_.min_target_planarity))
+      return false;
+    const bool needs_source_normal = min_cos_ >= -1.0 || c_.metric == IcpMetric::Symmetric;
+    if (!needs_source_normal) return true;
     const Eigen::Vector3d n_source = source_.normals()[i].cast<double>();
     if (n_source.squaredNorm() == 0.0 || n_target.squaredNorm() == 0.0) return false;
     return (T.linear() * n_source).dot(n_target) >= min_cos_;
@@ -106,6 +113,26 @@ class Linearisation {
     const Eigen::Vector3d m = T.linear().transpose() * n;
     Vector6d J;
     J << m, p.cross(m);
+    acc.H.noalias() += w * J * J.transpose();
+    acc.g.noalias() += (w * r) * J;
+    acc.weighted_error += w * r * r;
+    acc.squared_error += r * r;
+    ++acc.inliers;
+  }
+
+  // Both normals face their own sensor; a pair facing apart (the two sides
+  // of a thin wall) is measured along the target's side.
+  void addSymmetricResidual(const Eigen::Isometry3d& T, const Eigen::Vector3d& p, Eigen::Vector3d n_p,
+                            const Eigen::Vector3d& p_target, const Eigen::Vector3d& q, const Eigen::Vector3d& n_q,
+                            Accumulator& acc) const {
+    if ((T.linear() * n_p).dot(n_q) < 0.0) n_p = -n_p;
+    const Eigen::Vector3d d = p_target - q;
+    const Eigen::Vector3d n_mean = 0.5 * (T.linear() * n_p + n_q);
+    const double r = n_mean.dot(d);
+    const double w = kernelWeight(c_, r);
+    const Eigen::Vector3d m = T.linear().transpose() * n_mean;
+    Vector6d J;
+    J << m, p.cross(m) + 0.5 * n_p.cross(T.linear().transpose() * d);
     acc.H.noalias() += w * J * J.transpose();
     acc.g.noalias() += (w * r) * J;
     acc.weighted_error += w * r * r;

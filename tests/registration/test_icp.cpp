@@ -116,6 +116,59 @@ TEST_CASE("the prior holds along the degenerate direction") {
   requireClose(result.T_target_source, s.T_target_source, 0.07, 0.3);
 }
 
+// A vault (the arch of a cylinder of radius 2.5 m, axis x, from 20 to 160
+// deg) sampled in rings across the axis, as a spinning LIDAR sees it;
+// `phase` shifts the rings by half a step along and around the axis, as the
+// next scan's rings fall between the last one's.
+reg::PreparedCloud vaultRings(bool phase) {
+  constexpr double kRadius = 2.5, kStep = 8.0 * M_PI / 180.0, kFirst = 20.0 * M_PI / 180.0;
+  const double offset = phase ? 0.5 : 0.0;
+  reg::PointCloud cloud;
+  for (int ring = -30; ring <= 30; ++ring) {
+    const auto x = static_cast<float>((ring + offset) * 0.1);
+    for (double a = kFirst + offset * kStep; a < M_PI - kFirst; a += kStep)
+      cloud.positions.emplace_back(x, static_cast<float>(kRadius * std::cos(a)),
+                                   static_cast<float>(kRadius * std::sin(a)));
+  }
+  reg::NormalConfig normals;
+  normals.viewpoint = {0.0f, 0.0f, 1.0f};
+  return reg::PreparedCloud::build(cloud, normals);
+}
+
+TEST_CASE("on a curved vault the symmetric metric is unbiased where point-to-plane is pulled off the truth") {
+  const auto source = vaultRings(true), target = vaultRings(false);
+  // Same frame: the truth is the identity, and the guess too.
+  reg::IcpConfig plane;
+  reg::IcpConfig symmetric;
+  symmetric.metric = reg::IcpMetric::Symmetric;
+  const auto a = reg::IcpRegistration(plane).align(source, target, Eigen::Isometry3d::Identity());
+  const auto b = reg::IcpRegistration(symmetric).align(source, target, Eigen::Isometry3d::Identity());
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  INFO("height: point-to-plane " << a.T_target_source.translation().z() << " m, symmetric "
+                                 << b.T_target_source.translation().z() << " m");
+  // Each arch point is ~6 mm inside the target's tangent plane, always
+  // towards the axis: point-to-plane lifts the cloud by millimetres.
+  CHECK(a.T_target_source.translation().z() > 0.003);
+  // Height is where the curvature pulls. (Turning about the arch's own axis
+  // is degenerate, so sideways and roll are left to the sampling's ends.)
+  CHECK(std::abs(b.T_target_source.translation().z()) < 0.0005);
+}
+
+TEST_CASE("the symmetric metric recovers known transforms in a room and a featured corridor") {
+  reg::IcpConfig config;
+  config.metric = reg::IcpMetric::Symmetric;
+  const Scene r = room(motion(0.4, -0.2, 6.0));
+  const auto in_room = reg::IcpRegistration(config).align(r.source, r.target, Eigen::Isometry3d::Identity());
+  REQUIRE(in_room.ok());
+  requireClose(in_room.T_target_source, r.T_target_source, 0.02, 0.2);
+  const Scene c = corridor(true, motion(0.6, 0.1, 3.0));
+  const auto in_corridor = reg::IcpRegistration(config).align(c.source, c.target, Eigen::Isometry3d::Identity());
+  REQUIRE(in_corridor.ok());
+  requireClose(in_corridor.T_target_source, c.T_target_source, 0.03, 0.2);
+  CHECK_FALSE(in_corridor.degenerate());
+}
+
 TEST_CASE("the result is identical for 1 and 4 threads") {
   const Scene s = room(motion(0.3, 0.2, 4.0));
   reg::IcpConfig one, four;

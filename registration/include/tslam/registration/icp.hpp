@@ -19,7 +19,14 @@
 
 namespace tslam::registration {
 
-enum class IcpMetric { PointToPlane, PointToPoint };
+// Symmetric is Rusinkiewicz's symmetric point-to-plane objective (SIGGRAPH
+// 2019): the residual is measured along the mean of the source and target
+// normals, r = (R n_p + n_q) . (R p + t - q) / 2, which is zero for any two
+// points on a common circle. Point-to-plane against the target's tangent
+// plane is not: on a curved wall a source point a distance s along the
+// surface from its nearest target point is off that plane by ~s^2 / (2 R),
+// always on the same side, and that pulls the match.
+enum class IcpMetric { PointToPlane, PointToPoint, Symmetric };
 enum class RobustKernel { None, Huber, Cauchy };
 
 struct IcpConfig {
@@ -31,7 +38,7 @@ struct IcpConfig {
   // two sides of a thin wall). Off by default: on the KITTI pair any check
   // below 180 made the result slightly worse (docs/benchmarks.md).
   double max_normal_angle_deg = 180.0;
-  // ...and whose planarity is at least this (point-to-plane only; 0 disables).
+  // ...and whose planarity is at least this (plane metrics only; 0 disables).
   double min_target_planarity = 0.0;
   RobustKernel kernel = RobustKernel::Huber;
   double kernel_scale_m = 0.1;  // residual where the kernel starts down-weighting
