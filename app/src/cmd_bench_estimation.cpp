@@ -1,11 +1,23 @@
 // tunnelslam bench estimation: open-chain drift of the EKF on the simulated
 // ring for each sensor combination (wheel; wheel+IMU; wheel+IMU+VO), its
 // consistency (NEES against chi-square bounds), and its speed.
+//
+// Two passes over the same seeded simulation: one without the camera for
+// wheel and wheel+IMU (rendering RGB-D frames is most of the cost), one
+// with it for wheel+IMU+VO (optionally shorter and at a lower camera rate).
+// The simulator's sensor streams are seeded per sensor, so the encoder and
+// IMU data of both passes are identical.
 #include <chrono>
 #include <cmath>
+#include <deque>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "tslam/app/config.hpp"
@@ -36,9 +48,12 @@ struct Combination {
   double max_position_m = 0, max_heading_deg = 0;
   double nees_sum = 0;
   std::size_t nees_samples = 0, nees_inside = 0, nees_above = 0;
+  // NEES of the position and of the rotation alone (chi-square(3): mean 3).
+  double nees_position_sum = 0, nees_rotation_sum = 0;
   double odometry_busy_s = 0;  // encoder + IMU processing
   double vo_busy_s = 0;        // camera processing (VO and its update)
-  std::size_t vo_frames = 0, vo_estimates = 0;
+  std::size_t imu_samples = 0, vo_frames = 0, vo_estimates = 0;
+  double driven_m = 0, simulated_s = 0, wall_s = 0;  // of its pass
 };
 
 double headingDeg(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)) * 180.0 / kPi; }
@@ -77,20 +92,19 @@ est::EstimationConfig matchedConfig(const est::EstimationConfig& base, const hal
   return c;
 }
 
-std::vector<Combination> makeCombinations(const est::EstimationConfig& c, const Eigen::Isometry3d& T_start,
-                                          std::size_t checkpoints) {
-  auto with = [&](bool imu, bool vo) {
-    est::EstimationConfig x = c;
-    x.ekf.gyro.enabled = x.ekf.gravity.enabled = imu;
-    x.ekf.vo.enabled = vo;
-    return x;
-  };
-  std::vector<Combination> out;
-  out.push_back({"wheel", est::Odometry(with(false, false), T_start), {}});
-  out.push_back({"wheel+imu", est::Odometry(with(true, false), T_start), {}});
-  out.push_back({"wheel+imu+vo", est::Odometry(with(true, true), T_start), {}});
-  for (auto& k : out) k.drift.resize(checkpoints);
-  return out;
+Combination makeCombination(std::string name, const est::EstimationConfig& c, bool imu, bool vo,
+                            const Eigen::Isometry3d& T_start, std::size_t checkpoints) {
+  est::EstimationConfig x = c;
+  x.ekf.gyro.enabled = x.ekf.gravity.enabled = imu;
+  x.ekf.vo.enabled = vo;
+  Combination k{std::move(name), est::Odometry(x, T_start), {}};
+  k.drift.resize(checkpoints);
+  return k;
+}
+
+// The error as the filter's covariance defines it: T_est = T_true Exp(e), e = (rho, phi).
+est::Vector6d poseError(const est::PoseEstimate& pose, const Eigen::Isometry3d& T_world_robot) {
+  return est::logSE3(T_world_robot.inverse() * pose.T_odom_robot);
 }
 
 void evaluate(Combination& k, const Eigen::Isometry3d& T_world_robot, bool nees) {
@@ -102,14 +116,71 @@ void evaluate(Combination& k, const Eigen::Isometry3d& T_world_robot, bool nees)
   k.max_position_m = std::max(k.max_position_m, position);
   k.max_heading_deg = std::max(k.max_heading_deg, heading);
   if (!nees) return;
-  const est::Vector6d e = est::logSE3(T_world_robot.inverse() * pose->T_odom_robot);
+  const est::Vector6d e = poseError(*pose, T_world_robot);
   const double value = e.dot(pose->covariance.ldlt().solve(e));
-  if (!std::isfinite(value)) return;
+  const Eigen::Vector3d rho = e.head<3>(), phi = e.tail<3>();
+  const double position_value = rho.dot(pose->covariance.topLeftCorner<3, 3>().ldlt().solve(rho));
+  const double rotation_value = phi.dot(pose->covariance.bottomRightCorner<3, 3>().ldlt().solve(phi));
+  if (!std::isfinite(value) || !std::isfinite(position_value) || !std::isfinite(rotation_value)) return;
   k.nees_sum += value;
+  k.nees_position_sum += position_value;
+  k.nees_rotation_sum += rotation_value;
   ++k.nees_samples;
   if (value >= kChi2Low && value <= kChi2High) ++k.nees_inside;
   if (value > kChi2High) ++k.nees_above;
 }
+
+// Mean gyro bias over a sliding window: the IMU's angular rate (robot
+// frame) minus the truth's, differenced from consecutive true poses.
+class TrueGyroBias {
+ public:
+  explicit TrueGyroBias(const Eigen::Matrix3d& R_robot_imu) : R_robot_imu_(R_robot_imu) {}
+  void add(const hal::ImuSample& imu, const Eigen::Isometry3d& T_world_robot) {
+    if (previous_) {
+      const double dt = hal::toSeconds(imu.stamp - previous_->first);
+      const Eigen::Vector3d w_true = est::logSO3(previous_->second.linear().transpose() * T_world_robot.linear()) / dt;
+      window_.push_back(R_robot_imu_ * imu.angular_velocity_rad_s - w_true);
+      sum_ += window_.back();
+      if (window_.size() > kWindow) {
+        sum_ -= window_.front();
+        window_.pop_front();
+      }
+    }
+    previous_ = {imu.stamp, T_world_robot};
+  }
+  Eigen::Vector3d mean() const {
+    return window_.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(sum_ / static_cast<double>(window_.size()));
+  }
+
+ private:
+  static constexpr std::size_t kWindow = 2000;  // 10 s at 200 Hz
+  Eigen::Matrix3d R_robot_imu_;
+  std::optional<std::pair<hal::Time, Eigen::Isometry3d>> previous_;
+  std::deque<Eigen::Vector3d> window_;
+  Eigen::Vector3d sum_ = Eigen::Vector3d::Zero();
+};
+
+// One CSV row per combination at 10 Hz: errors in the true robot frame
+// and the filter's own sigmas, the gyro bias and wheel calibration.
+void traceRow(std::ostream& out, const Combination& k, double t_s, double driven_m, double speed_m_s,
+              const Eigen::Isometry3d& T_world_robot, const Eigen::Vector3d& true_gyro_bias) {
+  const auto pose = k.odometry.ekf().latest();
+  if (!pose) return;
+  const Eigen::Vector3d d_robot =
+      T_world_robot.linear().transpose() * (pose->T_odom_robot.translation() - T_world_robot.translation());
+  const double yaw_err = wrapDeg(headingDeg(pose->T_odom_robot.linear()) - headingDeg(T_world_robot.linear()));
+  const est::Vector6d e = poseError(*pose, T_world_robot);
+  const double nees = e.dot(pose->covariance.ldlt().solve(e));
+  const Eigen::Vector3d bg = k.odometry.ekf().gyroBias(), c = k.odometry.ekf().wheelCalibration();
+  const Eigen::MatrixXd P = k.odometry.ekf().stateCovariance();
+  out << k.name << ',' << t_s << ',' << driven_m << ',' << speed_m_s << ',' << d_robot.x() << ',' << d_robot.y() << ','
+      << std::sqrt(pose->covariance(1, 1)) << ',' << yaw_err << ',' << std::sqrt(pose->covariance(5, 5)) * 180.0 / kPi
+      << ',' << nees << ',' << bg.z() << ',' << std::sqrt(P(14, 14)) << ',' << true_gyro_bias.z() << ',' << c.z() << ','
+      << std::sqrt(P(20, 20)) << '\n';
+}
+constexpr const char* kTraceHeader =
+    "combination,t_s,driven_m,speed_m_s,along_err_m,lateral_err_m,lateral_sigma_m,yaw_err_deg,yaw_sigma_deg,nees,"
+    "gyro_bias_z,gyro_bias_z_sigma,true_gyro_bias_z,wheel_yaw_per_m,wheel_yaw_per_m_sigma\n";
 
 void recordCheckpoint(Combination& k, std::size_t i, const Eigen::Isometry3d& T_world_robot) {
   const auto pose = k.odometry.ekf().latest();
@@ -139,15 +210,15 @@ void reportProgress(const std::vector<Combination>& combos, std::size_t i, const
 
 using Checkpoints = std::vector<std::pair<std::string, double>>;
 
-nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints& checkpoints, std::size_t imu_samples,
-                      double driven_m, double sim_s, double wall_s) {
+nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints& checkpoints, double camera_rate_hz) {
   nlohmann::json j;
-  j["driven_m"] = driven_m;
-  j["simulated_s"] = sim_s;
-  j["wall_s"] = wall_s;
+  j["camera_rate_hz"] = camera_rate_hz;
   for (const auto& k : combos) {
     nlohmann::json c;
     c["name"] = k.name;
+    c["driven_m"] = k.driven_m;
+    c["simulated_s"] = k.simulated_s;
+    c["pass_wall_s"] = k.wall_s;
     for (std::size_t i = 0; i < checkpoints.size(); ++i) {
       const Drift& d = k.drift[i];
       nlohmann::json x{{"label", checkpoints[i].first}, {"distance_m", checkpoints[i].second}, {"reached", d.reached}};
@@ -163,13 +234,15 @@ nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints&
     c["nees"] = {{"samples", k.nees_samples},
                  {"mean", k.nees_sum / n},
                  {"expected_mean", kDof},
+                 {"position_mean", k.nees_position_sum / n},
+                 {"rotation_mean", k.nees_rotation_sum / n},
                  {"fraction_in_95_interval", static_cast<double>(k.nees_inside) / n},
                  {"fraction_above_95_interval", static_cast<double>(k.nees_above) / n},
                  {"interval", {kChi2Low, kChi2High}}};
     const auto status = k.odometry.ekf().status();
     for (const auto& st : status)
       c["sensors"][est::toString(st.id)] = {{"accepted", st.accepted}, {"gated", st.gated}, {"rejected", st.rejected}};
-    const double us_per_imu = k.odometry_busy_s / static_cast<double>(std::max<std::size_t>(imu_samples, 1)) * 1e6;
+    const double us_per_imu = k.odometry_busy_s / static_cast<double>(std::max<std::size_t>(k.imu_samples, 1)) * 1e6;
     c["ekf_us_per_imu_sample"] = us_per_imu;  // includes the wheel updates between samples
     c["ekf_headroom_at_200hz"] = 5000.0 / us_per_imu;
     if (k.vo_frames > 0) {
@@ -184,8 +257,11 @@ nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints&
 
 void printText(const nlohmann::json& j) {
   std::cout << std::fixed << std::setprecision(3);
-  std::cout << "EKF open-chain drift on the simulated ring: " << j["driven_m"].get<double>() << " m driven in "
-            << j["simulated_s"].get<double>() << " s simulated (" << j["wall_s"].get<double>() << " s wall)\n";
+  std::cout << "EKF open-chain drift on the simulated ring (camera " << j["camera_rate_hz"].get<double>() << " Hz)\n";
+  for (const auto& c : j["combinations"])
+    std::cout << "  " << std::left << std::setw(14) << c["name"].get<std::string>() << std::right
+              << c["driven_m"].get<double>() << " m driven in " << c["simulated_s"].get<double>()
+              << " s simulated (pass: " << c["pass_wall_s"].get<double>() << " s wall)\n";
   std::cout << std::left << std::setw(14) << "combination" << std::setw(11) << "distance" << std::right << std::setw(12)
             << "final pos m" << std::setw(10) << "max pos m" << std::setw(13) << "final hdg deg" << std::setw(12)
             << "max hdg deg"
@@ -213,7 +289,8 @@ void printText(const nlohmann::json& j) {
               << n["mean"].get<double>() << "  in interval " << std::setw(6)
               << 100 * n["fraction_in_95_interval"].get<double>() << " %  above " << std::setw(6)
               << 100 * n["fraction_above_95_interval"].get<double>() << " %  (" << n["samples"].get<std::size_t>()
-              << " samples)\n";
+              << " samples); position alone " << n["position_mean"].get<double>() << ", rotation alone "
+              << n["rotation_mean"].get<double>() << " (chi-square(3) mean 3)\n";
   }
   std::cout << "\nThroughput\n";
   for (const auto& c : j["combinations"]) {
@@ -230,29 +307,35 @@ void printText(const nlohmann::json& j) {
 
 struct BenchOptions {
   bool json = false;
-  double distance_m = 0;  // 0: the full ring
+  double distance_m = 0;     // 0: the full ring
+  double vo_distance_m = 0;  // wheel+IMU+VO pass length; 0: as distance_m
+  double camera_rate_hz = 10.0;
+  bool pipeline_defaults = false;  // the estimation defaults the pipeline runs, not matched to the simulator
+  std::string trace_csv;
+  std::string config_file;  // estimation and simulator settings (default: the built-in defaults)
   std::uint64_t seed = 1;
 };
 
-void runBench(const BenchOptions& opt) {
-  Config config;
-  hal::sim::SimConfig& sc = config.sim;
+hal::sim::SimConfig benchSim(const Config& base, const BenchOptions& opt, double target_m, bool camera) {
+  hal::sim::SimConfig sc = base.sim;
   sc.world = "ring";
   sc.seed = opt.seed;
   sc.lidar.enabled = false;
   sc.radiation.enabled = false;
-  const double ring_m = sc.ring.circumference_m;
-  const double target_m = opt.distance_m > 0 ? opt.distance_m : ring_m;
-  // Cruise time plus stops and margin; the run stops once target_m is driven.
+  sc.camera.enabled = camera;
+  sc.camera.rate_hz = opt.camera_rate_hz;
+  // Cruise time plus stops and margin; the pass stops once target_m is driven.
   sc.duration_s = target_m / sc.trajectory.speed_m_s * 1.25 + 120.0;
-  hal::sim::Simulator sim(sc);
-  const Checkpoints checkpoints{{"200 m", 200.0}, {"1 km", 1000.0}, {"full ring", ring_m}};
+  return sc;
+}
 
-  const est::EstimationConfig estimation = matchedConfig(config.estimation, sim);
-  auto combos = makeCombinations(estimation, sim.T_world_robot(hal::Time{}), checkpoints.size());
+// Feeds one simulation to the combinations until target_m is driven.
+void runPass(hal::sim::Simulator& sim, std::vector<Combination>& combos, const Checkpoints& checkpoints,
+             double target_m, std::ostream* trace) {
   const double start_m = sim.trajectory().routeDistance(hal::Time{});
-  std::size_t imu_samples = 0, next_checkpoint = 0;
-  double next_eval_s = 1.0, driven_m = 0, last_stamp_s = 0;
+  TrueGyroBias true_bias(sim.T_robot_imu().linear());
+  std::size_t next_checkpoint = 0, imu_samples = 0;
+  double next_eval_s = 1.0, next_trace_s = 0.1, driven_m = 0, last_stamp_s = 0;
   const auto wall_start = Clock::now();
   while (auto message = sim.next()) {
     const bool is_imu = std::holds_alternative<hal::ImuSample>(*message);
@@ -278,9 +361,15 @@ void runBench(const BenchOptions& opt) {
     last_stamp_s = hal::toSeconds(t);
     driven_m = sim.trajectory().routeDistance(t) - start_m;
     const Eigen::Isometry3d T_world_robot = sim.T_world_robot(t);
+    true_bias.add(std::get<hal::ImuSample>(*message), T_world_robot);
     if (last_stamp_s >= next_eval_s) {
       for (auto& k : combos) evaluate(k, T_world_robot, last_stamp_s > 10.0);
       next_eval_s += 1.0;
+    }
+    if (trace && last_stamp_s >= next_trace_s) {
+      for (auto& k : combos)
+        traceRow(*trace, k, last_stamp_s, driven_m, sim.trajectory().speed(t), T_world_robot, true_bias.mean());
+      next_trace_s += 0.1;
     }
     while (next_checkpoint < checkpoints.size() && driven_m >= checkpoints[next_checkpoint].second) {
       for (auto& k : combos) recordCheckpoint(k, next_checkpoint, T_world_robot);
@@ -289,8 +378,44 @@ void runBench(const BenchOptions& opt) {
     }
     if (driven_m >= target_m) break;
   }
-  const double wall_s = seconds(Clock::now() - wall_start);
-  const nlohmann::json j = toJson(combos, checkpoints, imu_samples, driven_m, last_stamp_s, wall_s);
+  for (auto& k : combos) {
+    k.imu_samples = imu_samples;
+    k.driven_m = driven_m;
+    k.simulated_s = last_stamp_s;
+    k.wall_s = seconds(Clock::now() - wall_start);
+  }
+}
+
+void runBench(const BenchOptions& opt) {
+  const Config base = opt.config_file.empty() ? Config{} : loadConfig(opt.config_file);
+  const double ring_m = base.sim.ring.circumference_m;
+  const double target_m = opt.distance_m > 0 ? opt.distance_m : ring_m;
+  const double vo_target_m = opt.vo_distance_m > 0 ? std::min(opt.vo_distance_m, target_m) : target_m;
+  const Checkpoints checkpoints{{"200 m", 200.0}, {"1 km", 1000.0}, {"full ring", ring_m}};
+  std::unique_ptr<std::ofstream> trace;
+  if (!opt.trace_csv.empty()) {
+    trace = std::make_unique<std::ofstream>(opt.trace_csv);
+    if (!*trace) throw CommandFailure("bench estimation: cannot write the trace " + opt.trace_csv);
+    *trace << std::setprecision(9) << kTraceHeader;
+  }
+
+  hal::sim::Simulator blind_sim(benchSim(base, opt, target_m, false));
+  const est::EstimationConfig estimation =
+      opt.pipeline_defaults ? base.estimation : matchedConfig(base.estimation, blind_sim);
+  const Eigen::Isometry3d T_start = blind_sim.T_world_robot(hal::Time{});
+  std::vector<Combination> blind;
+  blind.push_back(makeCombination("wheel", estimation, false, false, T_start, checkpoints.size()));
+  blind.push_back(makeCombination("wheel+imu", estimation, true, false, T_start, checkpoints.size()));
+  runPass(blind_sim, blind, checkpoints, target_m, trace.get());
+
+  hal::sim::Simulator camera_sim(benchSim(base, opt, vo_target_m, true));
+  std::vector<Combination> seeing;
+  seeing.push_back(makeCombination("wheel+imu+vo", estimation, true, true, T_start, checkpoints.size()));
+  runPass(camera_sim, seeing, checkpoints, vo_target_m, trace.get());
+
+  std::vector<Combination> all = std::move(blind);
+  for (auto& k : seeing) all.push_back(std::move(k));
+  const nlohmann::json j = toJson(all, checkpoints, opt.camera_rate_hz);
   if (opt.json)
     std::cout << j.dump(2) << "\n";
   else
@@ -307,11 +432,25 @@ void addBenchEstimationCommand(CLI::App& bench) {
   cmd->add_flag("--json", opt->json, "print the figures as JSON");
   cmd->add_option("--distance", opt->distance_m, "stop after this many metres (default: the full ring)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--vo-distance", opt->vo_distance_m,
+                  "stop the wheel+IMU+VO pass (the one rendering the camera) after this many metres")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--camera-rate", opt->camera_rate_hz, "simulated camera (and VO) rate in Hz")
+      ->check(CLI::Range(0.5, 30.0));
+  cmd->add_option("--config", opt->config_file,
+                  "YAML configuration: its estimation section (matched to the simulated robot's geometry, IMU and "
+                  "mountings unless --pipeline-defaults) and its sim section (the world is always the ring)")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--pipeline-defaults", opt->pipeline_defaults,
+                "run the estimation section as it is (as the pipeline does), not matched to the simulator");
+  cmd->add_option("--trace", opt->trace_csv, "write errors, sigmas, gyro bias and wheel calibration at 10 Hz (CSV)");
   cmd->add_option("--seed", opt->seed, "simulator seed");
   cmd->callback([opt] {
     try {
       runBench(*opt);
     } catch (const std::invalid_argument& e) {
+      throw CommandFailure(std::string("bench estimation: ") + e.what());
+    } catch (const ConfigError& e) {
       throw CommandFailure(std::string("bench estimation: ") + e.what());
     }
   });

@@ -86,6 +86,10 @@ void describe(ConfigVisitor& v, est::EkfConfig& c) {
   v.field("reorder_window_s", c.reorder_window_s, "how late a measurement may arrive and still be used in place",
           Range::between(0, 10));
   v.field("pose_window_s", c.pose_window_s, "how far back pose queries are answered", Range::between(0, 60));
+  int stream = static_cast<int>(c.pose_stream_capacity);
+  v.field("pose_stream_capacity", stream, "IMU-rate posteriors kept for the pose stream (0: no stream)",
+          Range::between(0, 1000000));
+  c.pose_stream_capacity = static_cast<std::size_t>(stream);
   v.field("max_extrapolation_s", c.max_extrapolation_s, "how far past the newest measurement poses are predicted",
           Range::between(0, 1));
   v.field("max_predict_step_s", c.max_predict_step_s, "prediction sub-step", Range::between(1e-4, 0.1));

@@ -78,8 +78,9 @@ UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual,
   const MatrixNd I_KH = MatrixNd::Identity() - K * H;
   s.P = I_KH * s.P * I_KH.transpose() + K * noise * K.transpose();
   s.P = 0.5 * (s.P + s.P.transpose());
-  s.p += dx.segment<3>(kP);
-  s.R = s.R * expSO3(dx.segment<3>(kTheta));
+  const Eigen::Isometry3d step = expSE3(dx.segment<6>(kP));  // the pose error is an SE(3) right perturbation
+  s.p += s.R * step.translation();
+  s.R = s.R * step.linear();
   s.v += dx.segment<3>(kV);
   s.w += dx.segment<3>(kW);
   s.bg += dx.segment<3>(kBg);
@@ -88,18 +89,20 @@ UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual,
   return {Outcome::accepted, {}, d2};
 }
 
+PoseTwist poseTwistOf(const State& s) {
+  PoseTwist out;
+  out.stamp = s.t;
+  out.T_odom_robot.linear() = s.R;
+  out.T_odom_robot.translation() = s.p;
+  out.v_robot = s.v;
+  out.w_robot = s.w;
+  return out;
+}
+
 PoseEstimate poseOf(const State& s) {
   PoseEstimate pose;
-  pose.stamp = s.t;
-  pose.T_odom_robot.linear() = s.R;
-  pose.T_odom_robot.translation() = s.p;
-  // Position error is kept in the odom frame; the output perturbation is
-  // T Exp(xi), whose translation part is in the robot frame.
-  Matrix6d J = Matrix6d::Identity();
-  J.topLeftCorner<3, 3>() = s.R.transpose();
-  pose.covariance = J * s.P.topLeftCorner<6, 6>() * J.transpose();
-  pose.v_robot = s.v;
-  pose.w_robot = s.w;
+  static_cast<PoseTwist&>(pose) = poseTwistOf(s);
+  pose.covariance = s.P.topLeftCorner<6, 6>();  // the state's own pose error: T Exp(xi)
   return pose;
 }
 
@@ -164,7 +167,7 @@ struct Ekf::Impl {
   std::optional<State> base;            // posterior just before the oldest kept entry
   std::optional<hal::Time> start_time;  // stamp of the first measurement
   std::deque<Entry> entries;            // time-ordered
-  std::vector<PoseEstimate> new_poses;
+  std::deque<PoseEstimate> new_poses;   // at most config.pose_stream_capacity
   std::array<SensorStatus, kSensorCount> status{};
   // Newest stamp received per stream (wheel, imu, vo, odometry): each
   // stream's own stamps must increase.
@@ -208,15 +211,20 @@ struct Ekf::Impl {
   const State& newest() const { return entries.empty() ? *base : entries.back().posterior; }
 
   // --- motion model ---------------------------------------------------
+  // The pose error xi (T_true = T Exp(xi)) is carried through a constant
+  // twist step exactly by the adjoint of the step's inverse: a heading error
+  // of tens of degrees stays a Gaussian in xi (the "banana" of dead
+  // reckoning), where additive odom-frame position errors would not.
   void predictStep(State& s, double dt) const {
-    const Eigen::Matrix3d dR = expSO3(s.w * dt);
+    Vector6d twist_step;
+    twist_step << s.v * dt, s.w * dt;
+    const Eigen::Isometry3d step = expSE3(twist_step);
     MatrixNd F = MatrixNd::Identity();
-    F.block<3, 3>(kP, kTheta) = -s.R * skew(s.v) * dt;
-    F.block<3, 3>(kP, kV) = s.R * dt;
-    F.block<3, 3>(kTheta, kTheta) = dR.transpose();
+    F.block<6, 6>(kP, kP) = adjointSE3(step.inverse());
+    F.block<3, 3>(kP, kV) = Eigen::Matrix3d::Identity() * dt;  // right Jacobian of a 5 ms step: identity
     F.block<3, 3>(kTheta, kW) = rightJacobianSO3(s.w * dt) * dt;
-    s.p += s.R * s.v * dt;
-    s.R = s.R * dR;
+    s.p += s.R * step.translation();
+    s.R = s.R * step.linear();
     MatrixNd Q = MatrixNd::Zero();
     const auto& c = config;
     Q.diagonal().segment<3>(kV).setConstant(c.linear_accel_noise_m_s2 * c.linear_accel_noise_m_s2 * dt);
@@ -330,16 +338,16 @@ struct Ekf::Impl {
     const Vector6d twist = logSE3(m.T_from_to_robot) / dt;
     UpdateResult r = updateTwist(s, twist, Matrix6d(m.covariance / (dt * dt)), config.odometry.gate_chi2);
     if (!r.ok() || at_start == nullptr) return r;
-    const Eigen::Matrix3d R_measured = at_start->R * m.T_from_to_robot.linear();
-    const Eigen::Vector3d p_measured = at_start->p + at_start->R * m.T_from_to_robot.translation();
+    Eigen::Isometry3d T_start = Eigen::Isometry3d::Identity(), T_now = Eigen::Isometry3d::Identity();
+    T_start.linear() = at_start->R;
+    T_start.translation() = at_start->p;
+    T_now.linear() = s.R;
+    T_now.translation() = s.p;
+    // Both the residual and the increment's covariance are right perturbations of the pose now.
+    const Vector6d residual = logSE3(T_now.inverse() * T_start * m.T_from_to_robot);
     Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
-    H.block<3, 3>(0, kP).setIdentity();
-    H.block<3, 3>(3, kTheta).setIdentity();
-    Vector6d residual;
-    residual << p_measured - s.p, logSO3(s.R.transpose() * R_measured);
-    Matrix6d noise = m.covariance;
-    noise.topLeftCorner<3, 3>() = at_start->R * m.covariance.topLeftCorner<3, 3>() * at_start->R.transpose();
-    kalmanUpdate<6>(s, residual, H, noise, 0.0);  // the twist's gate has judged this increment
+    H.block<6, 6>(0, kP).setIdentity();
+    kalmanUpdate<6>(s, residual, H, m.covariance, 0.0);  // the twist's gate has judged this increment
     return r;
   }
 
@@ -416,9 +424,15 @@ struct Ekf::Impl {
     const auto index = static_cast<std::size_t>(later - entries.begin());
     entries.insert(later, Entry{stamp, m, {}, {}});
     UpdateResult result = refilterFrom(index);
-    if (std::holds_alternative<hal::ImuSample>(m)) new_poses.push_back(poseOf(entries[index].posterior));
+    if (std::holds_alternative<hal::ImuSample>(m)) keepStreamPose(entries[index].posterior);
     prune();
     return result;
+  }
+
+  void keepStreamPose(const State& posterior) {
+    if (config.pose_stream_capacity == 0) return;
+    if (new_poses.size() == config.pose_stream_capacity) new_poses.pop_front();
+    new_poses.push_back(poseOf(posterior));
   }
 
   // Re-applies entries[index..] starting from the posterior before them.
@@ -534,7 +548,16 @@ std::optional<PoseEstimate> Ekf::poseAt(hal::Time t) const {
   return interpolate(poseOf(before), poseOf(later->posterior), t);
 }
 
-std::vector<PoseEstimate> Ekf::takeNewPoses() { return std::exchange(impl_->new_poses, {}); }
+std::optional<PoseTwist> Ekf::latestPoseTwist() const {
+  if (!impl_->base) return std::nullopt;
+  return poseTwistOf(impl_->newest());
+}
+
+std::vector<PoseEstimate> Ekf::takeNewPoses() {
+  std::vector<PoseEstimate> out(impl_->new_poses.begin(), impl_->new_poses.end());
+  impl_->new_poses.clear();
+  return out;
+}
 
 std::array<SensorStatus, kSensorCount> Ekf::status() const {
   auto out = impl_->status;

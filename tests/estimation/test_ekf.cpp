@@ -98,7 +98,9 @@ EkfConfig testConfig() {
 TEST_CASE("EKF converges on synthetic data: tilt, gyro bias and a consistent pose") {
   const Truth truth = circleTruth();
   const Stream s = synthesize(truth, 30.0, 1);
-  Ekf ekf(testConfig());
+  EkfConfig config = testConfig();
+  config.pose_stream_capacity = s.imu.size();
+  Ekf ekf(config);
   feed(ekf, s);
   const auto pose = ekf.latest();
   REQUIRE(pose);
@@ -240,10 +242,25 @@ TEST_CASE("EKF rejects NaN, time going backwards and zero-length intervals with 
 TEST_CASE("EKF pose stream at the IMU rate and queries at any time in the window") {
   const Truth truth = circleTruth();
   const Stream s = synthesize(truth, 2.0, 5);
-  Ekf ekf(testConfig());
+  EkfConfig config = testConfig();
+  config.pose_stream_capacity = 100;  // fewer than the 400 IMU samples: the newest are kept
+  Ekf ekf(config);
   feed(ekf, s);
-  CHECK(ekf.takeNewPoses().size() == s.imu.size());
+  const std::vector<PoseEstimate> stream = ekf.takeNewPoses();
+  REQUIRE(stream.size() == 100);
+  CHECK(stream.back().stamp == s.imu.back().stamp);
+  CHECK(stream.front().stamp == s.imu[s.imu.size() - 100].stamp);
   CHECK(ekf.takeNewPoses().empty());
+  // The cheap accessor is the latest posterior without its covariance.
+  const auto cheap = ekf.latestPoseTwist();
+  REQUIRE(cheap);
+  CHECK(cheap->stamp == ekf.latest()->stamp);
+  CHECK(cheap->T_odom_robot.isApprox(ekf.latest()->T_odom_robot, 1e-15));
+  CHECK(cheap->w_robot == ekf.latest()->w_robot);
+  // Without a capacity there is no stream at all.
+  Ekf unstreamed(testConfig());
+  feed(unstreamed, s);
+  CHECK(unstreamed.takeNewPoses().empty());
   // Between two IMU samples: interpolated, close to the truth.
   const hal::Time t = hal::timeFromSeconds(1.0025);
   const auto mid = ekf.poseAt(t);

@@ -4,8 +4,9 @@
 // into the pose of the robot in the open-chain `odom` frame.
 //
 // State (nominal / 21-dim error):
-//   p_odom_robot (3)   position, odom frame          error: additive
-//   R_odom_robot (3)   orientation                   error: right, R Exp(dtheta)
+//   p_odom_robot (3)   position, odom frame          error: (rho, dtheta) together
+//   R_odom_robot (3)   orientation                   an SE(3) right perturbation
+//                      T_odom_robot Exp(rho, dtheta), rho in the robot frame
 //   v_robot      (3)   linear velocity, robot frame  error: additive
 //   w_robot      (3)   angular velocity, robot frame error: additive
 //   b_gyro       (3)   gyro bias, robot frame        error: additive
@@ -41,6 +42,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -116,20 +118,27 @@ struct EkfConfig {
   double initial_attitude_sigma_rad = 0.05;
   double initial_velocity_sigma_m_s = 1.0;  // the robot may already be moving
 
-  double reorder_window_s = 0.3;     // how late a measurement may arrive
-  double pose_window_s = 5.0;        // how far back poseAt() answers
+  double reorder_window_s = 0.3;  // how late a measurement may arrive
+  double pose_window_s = 5.0;     // how far back poseAt() answers
+  // Posteriors after IMU samples kept for takeNewPoses() (the IMU-rate pose
+  // stream), oldest dropped first; 0: no stream (poseAt() still answers).
+  std::size_t pose_stream_capacity = 0;
   double max_extrapolation_s = 0.1;  // how far past the newest measurement poseAt() predicts
   double max_predict_step_s = 0.01;  // prediction sub-step
 };
 
-// A pose out of the filter. covariance is of the right perturbation
-// T_odom_robot * Exp(xi), xi = (translation, rotation), both in the robot frame.
-struct PoseEstimate {
+// The filter's pose and body twist at a time, without the covariance.
+struct PoseTwist {
   hal::Time stamp{};
   Eigen::Isometry3d T_odom_robot = Eigen::Isometry3d::Identity();
-  Matrix6d covariance = Matrix6d::Zero();
   Eigen::Vector3d v_robot = Eigen::Vector3d::Zero();  // m/s, robot frame
   Eigen::Vector3d w_robot = Eigen::Vector3d::Zero();  // rad/s, robot frame
+};
+
+// A pose out of the filter. covariance is of the right perturbation
+// T_odom_robot * Exp(xi), xi = (translation, rotation), both in the robot frame.
+struct PoseEstimate : PoseTwist {
+  Matrix6d covariance = Matrix6d::Zero();
 };
 
 // Relative motion of the robot between two odometry poses of its base
@@ -198,11 +207,15 @@ class Ekf {
   // interpolated between posteriors (or predicted past the newest).
   std::optional<PoseEstimate> poseAt(hal::Time t) const;
   std::optional<PoseEstimate> latest() const;
+  // The newest posterior's pose and twist only: no covariance is formed
+  // (cheap enough for every message).
+  std::optional<PoseTwist> latestPoseTwist() const;
   std::optional<hal::Time> oldestTime() const;
   std::optional<hal::Time> newestTime() const;
 
   // The pose stream at the IMU rate: the posterior after each IMU sample
-  // processed since the last call (in time order).
+  // processed since the last call (in time order), at most
+  // pose_stream_capacity of the newest; always empty when that is 0.
   std::vector<PoseEstimate> takeNewPoses();
 
   // Per sensor; stale judged at the filter's newest time.
