@@ -151,6 +151,19 @@ eval::Trajectory readTrajectory(const std::string& path) {
   }
 }
 
+// What the calibration's matches change in the configured registration:
+// normals over more neighbours (several rings, not one ring's line) and only
+// planar targets. On the simulator a ring's line normals otherwise tilt the
+// matched motion (docs/calibration.md).
+struct CalibrationMatching {
+  int normals_k = 30;
+  double min_planarity = 0.5;
+  void applyTo(r::RegistrationConfig& registration) const {
+    registration.normals.k_neighbours = normals_k;
+    registration.icp.min_target_planarity = min_planarity;
+  }
+};
+
 // The SMS between two clouds: T_sensor0_sensor1 = T_target_source with the
 // later cloud as source, started from the reference motion seen through the
 // extrinsic M.
@@ -189,14 +202,14 @@ class CloudMotion {
 
 // Consecutive sensor sweeps in (deskewed, sensor frame, each with the
 // reference pose at its stamp), one motion pair out each time the reference
-// has moved enough since the previous frame. The target of a match merges
+// has moved enough since the previous frame. Both clouds of a match merge
 // the frame's sweep with the `merge - 1` sweeps before it, placed by the
 // reference's motion seen through the extrinsic M: a single VLP-16 sweep's
-// far rings are lines whose normals are arbitrary, and point-to-plane ICP
-// onto them tilts the measured rotation axis by tenths of a degree, which is
-// what the mounting's roll and pitch are found from. The source stays one
-// sweep (its normals are not used). Without a CloudMotion only the
-// reference side of the pairs is formed and no cloud is asked for.
+// far rings are lines whose normals are arbitrary, and its ring pattern
+// moves with the sensor; point-to-plane ICP between two single sweeps tilts
+// the measured rotation axis by tenths of a degree (what the mounting's roll
+// and pitch are found from) and shortens the motion. Without a CloudMotion
+// only the reference side of the pairs is formed and no cloud is asked for.
 class SweepPairer {
  public:
   using CloudSource = std::function<r::PointCloud()>;
@@ -212,14 +225,16 @@ class SweepPairer {
       if (recent_.size() > merge_) recent_.pop_front();
     }
     if (!frame) return std::nullopt;
+    std::optional<r::PreparedCloud> current;
+    if (motion_ != nullptr)
+      current =
+          recent_.size() > 1 ? motion_->prepareMerged(mergedRecent()) : motion_->prepareSampled(recent_.back().cloud);
     std::optional<cal::MotionPair> pair;
     if (started_) {
       pair = cal::referenceMotion(target_stamp_, T_world_target_, stamp, T_world_robot);
-      if (motion_ != nullptr) motion_->measure(*target_, motion_->prepareSampled(recent_.back().cloud), M_, *pair);
+      if (motion_ != nullptr) motion_->measure(*target_, *current, M_, *pair);
     }
-    if (motion_ != nullptr)
-      target_ =
-          recent_.size() > 1 ? motion_->prepareMerged(mergedRecent()) : motion_->prepareSampled(recent_.back().cloud);
+    target_ = std::move(current);
     started_ = true;
     target_stamp_ = stamp;
     T_world_target_ = T_world_robot;
@@ -290,10 +305,36 @@ std::vector<cal::MotionPair> posePairs(const std::vector<Frame>& frames, const c
   return pairs;
 }
 
+// Single-sweep clouds give a first estimate; the clouds are then merged
+// through the latest estimate, and the pairs formed again until it settles.
+// The placement of the merged sweeps carries the extrinsic's error into the
+// match (a pitch error tilts a merged floor, and the matched motion climbs
+// with it), so the estimate converges over passes rather than in one.
+// `form(merge, M)` forms the pairs.
+template <typename FormPairs>
+std::vector<cal::MotionPair> mergedPairs(const FormPairs& form, int merge, int max_passes, const Eigen::Isometry3d& M0,
+                                         const cal::HandEyeConfig& solver, int* passes = nullptr) {
+  std::vector<cal::MotionPair> pairs = form(1, M0);
+  if (passes != nullptr) *passes = 1;
+  if (merge <= 1) return pairs;
+  Eigen::Isometry3d M = cal::calibrateHandEye(pairs, M0, solver).T_robot_sensor;
+  for (int pass = 2; pass <= max_passes; ++pass) {
+    pairs = form(merge, M);
+    if (passes != nullptr) *passes = pass;
+    const Eigen::Isometry3d next = cal::calibrateHandEye(pairs, M0, solver).T_robot_sensor;
+    const Eigen::Isometry3d change = M.inverse() * next;
+    M = next;
+    if (change.translation().norm() < 5e-4 && Eigen::AngleAxisd(change.linear()).angle() < 0.01 * kDegToRad) break;
+  }
+  return pairs;
+}
+
 struct HandEyeOptions {
   std::string reference, clouds, sensor_poses, sensor = "lidar", config, out, kernel = "huber";
   cal::PairGap gap;
-  int merge = 8;          // sweeps merged into each match target
+  int merge = 8;   // sweeps merged into each matched cloud
+  int passes = 4;  // at most, the first with single sweeps
+  CalibrationMatching matching;
   double voxel_m = -1.0;  // < 0: as configured
   double min_fitness = 0.3;
   cal::HandEyeConfig solver;
@@ -337,25 +378,29 @@ void runHandEye(const HandEyeOptions& o) {
   Config config = loadOrDefault(o.config);
   const Eigen::Isometry3d M0 = toIsometry(configuredExtrinsic(config, o.sensor));
   const eval::Trajectory reference = readTrajectory(o.reference);
-  std::vector<cal::MotionPair> pairs;
-  if (!o.clouds.empty()) {
-    const auto frames = withReference(reference, listClouds(o.clouds), "clouds", [](const auto& s, const auto& T) {
-      return Frame{s.first, T, s.second, std::nullopt};
-    });
-    if (o.voxel_m >= 0.0) config.registration.sampling.voxel_m = o.voxel_m;
-    pairs = cloudPairs(frames, o.gap, o.merge, CloudMotion(config.registration, o.min_fitness), M0);
-  } else {
-    const eval::Trajectory sensor = readTrajectory(o.sensor_poses);
-    std::vector<std::pair<hal::Time, Eigen::Isometry3d>> samples;
-    for (const auto& p : sensor) samples.emplace_back(p.stamp, p.T_world_robot);
-    const auto frames = withReference(reference, samples, "sensor poses", [](const auto& s, const auto& T) {
-      return Frame{s.first, T, {}, s.second};
-    });
-    pairs = posePairs(frames, o.gap);
-  }
   cal::HandEyeConfig solver = o.solver;
   solver.kernel = kernelNamed(o.kernel);
+  std::vector<cal::MotionPair> pairs;
   try {
+    if (!o.clouds.empty()) {
+      const auto frames = withReference(reference, listClouds(o.clouds), "clouds", [](const auto& s, const auto& T) {
+        return Frame{s.first, T, s.second, std::nullopt};
+      });
+      if (o.voxel_m >= 0.0) config.registration.sampling.voxel_m = o.voxel_m;
+      o.matching.applyTo(config.registration);
+      const CloudMotion motion(config.registration, o.min_fitness);
+      pairs = mergedPairs(
+          [&](int merge, const Eigen::Isometry3d& M) { return cloudPairs(frames, o.gap, merge, motion, M); }, o.merge,
+          o.passes, M0, solver);
+    } else {
+      const eval::Trajectory sensor = readTrajectory(o.sensor_poses);
+      std::vector<std::pair<hal::Time, Eigen::Isometry3d>> samples;
+      for (const auto& p : sensor) samples.emplace_back(p.stamp, p.T_world_robot);
+      const auto frames = withReference(reference, samples, "sensor poses", [](const auto& s, const auto& T) {
+        return Frame{s.first, T, {}, s.second};
+      });
+      pairs = posePairs(frames, o.gap);
+    }
     const cal::HandEyeResult result = cal::calibrateHandEye(pairs, M0, solver);
     emit(handEyeReport(result, pairs, M0) + extrinsicYaml(o.sensor, result.T_robot_sensor), o.out);
   } catch (const cal::CalibrationError& e) {
@@ -425,9 +470,13 @@ struct BenchOptions {
   double reference_sigma_deg = 0.05;
   double voxel_m = 0.1;
   int merge = 8;
+  int passes = 4;
+  CalibrationMatching matching;
   std::string sensor_motion = "icp";  // icp | truth (the simulator's, isolates the reference noise)
   std::string kernel = "huber";
-  bool deskew_true = false;  // deskew and merge through the true extrinsic instead of the configured one
+  bool deskew_true = false;  // deskew and merge through the true extrinsic instead of the estimate
+  std::string config;        // its registration section, if given
+  cal::PairGap gap;
 };
 
 // The configured extrinsic the calibration starts from: the truth moved by
@@ -458,18 +507,18 @@ struct BenchPairs {
 
 // Every sweep gets a noisy reference pose, as from a ceiling camera; the
 // pairs are formed on that reference, as the command does.
-BenchPairs simulatePairs(hal::sim::Simulator& sim, const CloudMotion* motion, const Eigen::Isometry3d& M,
-                         const BenchOptions& o) {
+BenchPairs simulatePairs(hal::sim::Simulator& sim, const CloudMotion* motion, const Eigen::Isometry3d& M_deskew,
+                         const Eigen::Isometry3d& M_merge, int merge, const BenchOptions& o) {
   std::mt19937 rng(static_cast<unsigned>(o.seed) + 17);
   const Eigen::Isometry3d truth = sim.T_robot_lidar();
-  SweepPairer pairer(motion, M, cal::PairGap{}, o.merge);
+  SweepPairer pairer(motion, M_merge, o.gap, merge);
   BenchPairs out;
   while (auto message = sim.next()) {
     const auto* scan = std::get_if<hal::LidarScan>(&*message);
     if (scan == nullptr) continue;
     const Eigen::Isometry3d T_world_robot_reference =
         cal::withPoseNoise(sim.T_world_robot(scan->stamp), o.reference_sigma_m, o.reference_sigma_deg, rng);
-    auto pair = pairer.add(scan->stamp, T_world_robot_reference, [&] { return deskewedScan(*scan, sim, M); });
+    auto pair = pairer.add(scan->stamp, T_world_robot_reference, [&] { return deskewedScan(*scan, sim, M_deskew); });
     if (!pair) continue;
     const Eigen::Isometry3d T_true =
         truth.inverse() * sim.T_world_robot(pair->t0).inverse() * sim.T_world_robot(pair->t1) * truth;
@@ -519,60 +568,78 @@ void printSensorMotionError(const BenchPairs& bench, const Eigen::Isometry3d& tr
   }
 }
 
-void printBenchRow(double duration_s, double driven_m, const cal::HandEyeResult& result, const Eigen::Isometry3d& truth,
-                   const Eigen::Isometry3d& M0) {
+void printBenchRow(double duration_s, double driven_m, int passes, const cal::HandEyeResult& result,
+                   const Eigen::Isometry3d& truth, const Eigen::Isometry3d& M0) {
   const Eigen::Vector3d dt = result.T_robot_sensor.translation() - truth.translation();
   const Eigen::Vector3d dphi =
       estimation::logSO3(result.T_robot_sensor.linear() * truth.linear().transpose()) / kDegToRad;
   const bool z_kept = std::abs(result.T_robot_sensor.translation().z() - M0.translation().z()) < 1e-9;
   std::cout << std::fixed << std::setprecision(0) << std::setw(6) << duration_s << std::setw(8) << driven_m
-            << std::setw(7) << result.residuals.size() << std::setw(5) << result.rejected.size() << std::setprecision(2)
-            << std::setw(9) << dt.head<2>().norm() * 1e3 << std::setw(9) << dt.z() * 1e3 << (z_kept ? "*" : " ")
-            << std::setprecision(3) << std::setw(8) << dphi.x() << std::setw(8) << dphi.y() << std::setw(8) << dphi.z()
-            << std::setw(8) << dphi.norm() << std::setprecision(2) << std::setw(8)
-            << std::sqrt(result.covariance(0, 0) + result.covariance(1, 1)) * 1e3 << std::setprecision(3)
-            << std::setw(8) << std::sqrt(result.covariance(5, 5)) / kDegToRad << std::setprecision(2) << std::setw(8)
-            << result.rms_translation_m * 1e3 << "\n";
+            << std::setw(7) << result.residuals.size() << std::setw(5) << result.rejected.size() << std::setw(7)
+            << passes << std::setprecision(2) << std::setw(9) << dt.head<2>().norm() * 1e3 << std::setw(9)
+            << dt.z() * 1e3 << (z_kept ? "*" : " ") << std::setprecision(3) << std::setw(8) << dphi.x() << std::setw(8)
+            << dphi.y() << std::setw(8) << dphi.z() << std::setw(8) << dphi.norm() << std::setprecision(2)
+            << std::setw(8) << std::sqrt(result.covariance(0, 0) + result.covariance(1, 1)) * 1e3
+            << std::setprecision(3) << std::setw(8) << std::sqrt(result.covariance(5, 5)) / kDegToRad
+            << std::setprecision(2) << std::setw(8) << result.rms_translation_m * 1e3 << "\n";
+}
+
+// One drive of `duration_s` on a fresh simulator (same seed: the same
+// drive's start), the pairs formed over the passes, then calibrated.
+void benchRow(Config config, double duration_s, const Eigen::Isometry3d& M0, const BenchOptions& o,
+              const cal::HandEyeConfig& solver) {
+  config.sim.duration_s = duration_s + 1.0;
+  const Eigen::Isometry3d truth = hal::sim::Simulator(config.sim).T_robot_lidar();
+  const CloudMotion icp(config.registration, 0.3);
+  const CloudMotion* motion = o.sensor_motion == "truth" ? nullptr : &icp;
+  BenchPairs bench;
+  auto pass = [&](int merge, const Eigen::Isometry3d& M) {
+    hal::sim::Simulator sim(config.sim);
+    bench = o.deskew_true ? simulatePairs(sim, motion, truth, truth, merge, o)
+                          : simulatePairs(sim, motion, M0, M, merge, o);
+    return bench.pairs;
+  };
+  int passes = 1;
+  if (o.sensor_motion == "truth" || o.deskew_true)
+    pass(o.merge, M0);
+  else
+    mergedPairs(pass, o.merge, o.passes, M0, solver, &passes);
+  std::vector<cal::MotionPair> pairs;
+  for (const cal::MotionPair& p : bench.pairs)
+    if (hal::toSeconds(p.t1) <= duration_s) pairs.push_back(p);
+  if (motion != nullptr) printSensorMotionError(bench, truth);
+  try {
+    printBenchRow(duration_s, bench.driven_m.empty() ? 0.0 : bench.driven_m.back(), passes,
+                  cal::calibrateHandEye(pairs, M0, solver), truth, M0);
+  } catch (const cal::CalibrationError& e) {
+    std::cout << std::setw(6) << duration_s << "  " << e.what() << "\n";
+  }
 }
 
 void runBench(const BenchOptions& o) {
-  Config config;
+  Config config = loadOrDefault(o.config);
   hal::sim::SimConfig& sc = config.sim;
   sc.world = o.world;
   sc.seed = o.seed;
-  sc.duration_s = *std::max_element(o.durations_s.begin(), o.durations_s.end()) + 1.0;
   sc.camera.enabled = sc.encoders.enabled = sc.imu.enabled = sc.radiation.enabled = false;
-  hal::sim::Simulator sim(sc);
-  const Eigen::Isometry3d truth = sim.T_robot_lidar();
-  const Eigen::Isometry3d M0 = offsetGuess(truth);
   config.registration.sampling.voxel_m = o.voxel_m;
-  const CloudMotion icp(config.registration, 0.3);
-  const BenchPairs bench =
-      simulatePairs(sim, o.sensor_motion == "truth" ? nullptr : &icp, o.deskew_true ? truth : M0, o);
+  o.matching.applyTo(config.registration);
+  const Eigen::Isometry3d truth = hal::sim::Simulator(sc).T_robot_lidar();
+  const Eigen::Isometry3d M0 = offsetGuess(truth);
   cal::HandEyeConfig solver;
   solver.kernel = kernelNamed(o.kernel);
   std::cout << "# bench calibration: world " << o.world << ", seed " << o.seed << ", reference noise "
-            << o.reference_sigma_m * 1e3 << " mm / " << o.reference_sigma_deg << " deg per pose, sensor motion "
-            << o.sensor_motion << ", merge " << o.merge << ", voxel " << o.voxel_m << " m, kernel " << o.kernel
+            << o.reference_sigma_m * 1e3 << " mm / " << o.reference_sigma_deg << " deg per pose, pairs " << o.gap.min_m
+            << " m / " << o.gap.min_deg << " deg apart, sensor motion " << o.sensor_motion << ", merge " << o.merge
+            << ", voxel " << o.voxel_m << " m, kernel " << o.kernel
             << (o.deskew_true ? ", deskew/merge through the true extrinsic" : "")
+            << (o.config.empty() ? "" : ", registration of " + o.config)
             << "\n# true T_robot_lidar: " << describePose(truth) << "\n# configured:        " << describePose(M0)
             << "\n";
-  if (o.sensor_motion == "icp") printSensorMotionError(bench, truth);
-  std::cout << "#   dur  driven  pairs  rej   dxy_mm    dz_mm  droll   dpitch  dyaw    drot    sd_xy   sd_yaw "
-               " rms_mm\n";
   for (double duration : o.durations_s) {
-    std::vector<cal::MotionPair> pairs;
-    double driven = 0.0;
-    for (std::size_t k = 0; k < bench.pairs.size(); ++k)
-      if (hal::toSeconds(bench.pairs[k].t1) <= duration) {
-        pairs.push_back(bench.pairs[k]);
-        driven = bench.driven_m[k];
-      }
-    try {
-      printBenchRow(duration, driven, cal::calibrateHandEye(pairs, M0, solver), truth, M0);
-    } catch (const cal::CalibrationError& e) {
-      std::cout << std::setw(6) << duration << "  " << e.what() << "\n";
-    }
+    std::cout << "#   dur  driven  pairs  rej passes  dxy_mm    dz_mm  droll   dpitch  dyaw    drot    sd_xy   sd_yaw "
+                 " rms_mm\n";
+    benchRow(config, duration, M0, o, solver);
   }
   std::cout << "# dz marked * : not excited by the motion, kept at the configured value (its error is the "
                "configuration's)\n";
@@ -626,6 +693,13 @@ void runTrackerBench(const TrackerBenchOptions& o) {
 
 }  // namespace
 
+void addMatchingOptions(CLI::App& cmd, CalibrationMatching& m) {
+  cmd.add_option("--normals-k", m.normals_k, "normals over this many neighbours (overrides the configuration)")
+      ->check(CLI::Range(3, 200));
+  cmd.add_option("--min-planarity", m.min_planarity, "match only targets at least this planar (overrides it)")
+      ->check(CLI::Range(0.0, 1.0));
+}
+
 void addCalibrateCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("calibrate", "sensor-to-robot extrinsic: hand-eye least squares or a tracker model");
   cmd->require_subcommand(1);
@@ -644,6 +718,9 @@ void addCalibrateCommand(CLI::App& app) {
   h->add_option("--merge", he->merge,
                 "clouds merged into each match target (the pair's first cloud and the ones before it)")
       ->check(CLI::Range(1, 100));
+  h->add_option("--passes", he->passes, "at most this many passes: single clouds, then merged through the estimate")
+      ->check(CLI::Range(1, 10));
+  addMatchingOptions(*h, he->matching);
   h->add_option("--voxel", he->voxel_m, "cloud voxel size, metres (overrides registration.sampling.voxel_m)")
       ->check(CLI::NonNegativeNumber);
   h->add_option("--min-fitness", he->min_fitness, "matches below this fitness are rejected")
@@ -685,12 +762,19 @@ void addBenchCalibrationCommand(CLI::App& bench) {
   cmd->add_option("--reference-sigma-m", o->reference_sigma_m, "reference pose noise, metres per axis");
   cmd->add_option("--reference-sigma-deg", o->reference_sigma_deg, "reference pose noise, degrees per axis");
   cmd->add_option("--voxel", o->voxel_m, "cloud voxel size, metres")->check(CLI::PositiveNumber);
-  cmd->add_option("--merge", o->merge, "sweeps merged into each match target")->check(CLI::Range(1, 100));
+  cmd->add_option("--merge", o->merge, "sweeps merged into each matched cloud")->check(CLI::Range(1, 100));
+  cmd->add_option("--passes", o->passes, "at most this many passes (the first with single sweeps)")
+      ->check(CLI::Range(1, 10));
+  addMatchingOptions(*cmd, o->matching);
   cmd->add_option("--sensor-motion", o->sensor_motion, "icp | truth (the simulator's: isolates the reference noise)")
       ->check(CLI::IsMember({"icp", "truth"}));
   cmd->add_option("--kernel", o->kernel, "robust kernel: huber | cauchy | none")
       ->check(CLI::IsMember({"huber", "cauchy", "none"}));
   cmd->add_flag("--deskew-true", o->deskew_true, "deskew and merge through the true extrinsic (diagnostic)");
+  cmd->add_option("--config", o->config, "configuration whose registration section the matches use");
+  cmd->add_option("--min-pair-m", o->gap.min_m, "a pair spans at least this much reference motion...")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--min-pair-deg", o->gap.min_deg, "...or this much rotation")->check(CLI::PositiveNumber);
   cmd->callback([o] { runBench(*o); });
 
   auto t = std::make_shared<TrackerBenchOptions>();
