@@ -70,7 +70,7 @@ TEST_CASE("the gate keeps a feature match within the guess's uncertainty and rej
         FallbackVerdict::accepted);
 }
 
-TEST_CASE("a guess is poor when its uncertainty exceeds ICP's basin; the gate's sigmas have a floor") {
+TEST_CASE("a guess is poor when its uncertainty exceeds ICP's basin, and the gate's sigmas have a floor") {
   const FeatureFallbackConfig config;
   const DegeneracyConfig odometry;
   const double basin_m = reg::IcpConfig{}.max_correspondence_distance_m;           // 1 m
