@@ -75,7 +75,9 @@ codec::Decoded<SlcanFrame> decodeFrame(std::string_view line) {
 std::optional<std::string> bitrateCommand(int bitrate) {
   static constexpr std::array<int, 9> kRates{10000, 20000, 50000, 100000, 125000, 250000, 500000, 800000, 1000000};
   for (std::size_t i = 0; i < kRates.size(); ++i)
-    if (kRates[i] == bitrate) return "S" + std::to_string(i) + "\r";
+    // Appended rather than "S" + ... + "\r": GCC 12 at -O3 reports a false
+    // -Wrestrict on that chain (GCC bug 105329), which -Werror turns fatal.
+    if (kRates[i] == bitrate) return std::string("S").append(std::to_string(i)).append("\r");
   return std::nullopt;
 }
 
