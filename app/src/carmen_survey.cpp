@@ -149,6 +149,7 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   r.normals.k_neighbours = 10;
   r.normals.radius_m = 0.5;
   r.normals.min_neighbours = 4;
+  r.icp.metric = registration::IcpMetric::PointToPlane;  // what the three logs were measured with
   r.icp.max_correspondence_distance_m = 0.3;
   r.icp.kernel_scale_m = 0.05;
   r.icp.residual_sigma_m = 0.02;

@@ -153,6 +153,11 @@ r::RegistrationConfig surveyRegistrationDefaults() {
   // The tunnel's axis is weak rather than absent (pipes, magnets, normal
   // noise give it 0.01..0.05): flag it, so that the EKF holds it.
   c.icp.degeneracy_threshold = 0.05;
+  // The tunnel's vault is curved: point-to-plane against the target's tangent
+  // planes is pulled off it (keyframe matches against the simulator's truth:
+  // height +1.9 mm, pitch -5.6 mdeg per match; symmetric 0.1 mm, -1.0 mdeg;
+  // yaw -5.2 -> -4.1 mdeg, the heading drift between doors).
+  c.icp.metric = r::IcpMetric::Symmetric;
   return c;
 }
 

@@ -17,7 +17,7 @@ Eigen::Isometry3d ContinuousOdometry::advance(const Sample& from, const Eigen::V
   return from.T_odom_robot * estimation::expSE3(xi);
 }
 
-void ContinuousOdometry::add(const estimation::PoseEstimate& posterior) {
+void ContinuousOdometry::add(const estimation::PoseTwist& posterior) {
   if (!path_.empty() && posterior.stamp <= path_.back().stamp) return;
   Sample next{posterior.stamp, posterior.T_odom_robot, posterior.v_robot, posterior.w_robot};
   if (!path_.empty()) {

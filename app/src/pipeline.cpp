@@ -148,10 +148,7 @@ void Pipeline::process(const hal::SensorMessage& message) {
     {
       StopWatch watch(timing_.ekf_ms);
       const bool used = odometry_.process(message).used;
-      // The IMU-rate pose stream is not used here (the continuous path samples
-      // every update); drained so that it does not grow with the survey.
-      odometry_.ekf().takeNewPoses();
-      if (const auto latest = odometry_.ekf().latest(); used && latest) motion_.add(*latest);
+      if (const auto latest = odometry_.ekf().latestPoseTwist(); used && latest) motion_.add(*latest);
     }
     if (const auto* frame = std::get_if<hal::RgbdFrame>(&message); frame && !lidar_source)
       pending_.push_back(Cloud{frame->stamp, frame->stamp, std::nullopt, *frame});

@@ -18,9 +18,10 @@ class ContinuousOdometry {
   // How far back poseAt() answers, and how far past the newest posterior it predicts.
   explicit ContinuousOdometry(double window_s = 10.0, double max_extrapolation_s = 0.1);
 
-  // The filter's posteriors in time order (Ekf::takeNewPoses()); one not
-  // after the newest is ignored. The first one starts the path at its pose.
-  void add(const estimation::PoseEstimate& posterior);
+  // The filter's posteriors in time order (Ekf::latestPoseTwist() after each
+  // update); one not after the newest is ignored. The first one starts the
+  // path at its pose.
+  void add(const estimation::PoseTwist& posterior);
   // T_odom_robot on the continuous path at t (interpolated; predicted with
   // the last twist up to max_extrapolation_s past the newest); nullopt
   // outside the window.

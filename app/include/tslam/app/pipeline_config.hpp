@@ -77,7 +77,10 @@ struct DoorConfig {
   int confirmations = 2;           // consecutive consistent detections before anchoring
   double sigma_along_m = 0.05;     // anchor's standard deviations
   double sigma_across_m = 0.15;
-  double sigma_vertical_m = 0.5;
+  // The door's frame sits on the floor, as the robot's does: its surveyed
+  // height is the robot's there (0.5 let the full ring's height drift 2.4 m
+  // between doors).
+  double sigma_vertical_m = 0.05;
   // The heading of a door wall fitted over ~4 m of tunnel width: on the
   // default survey 0.3 deg gave GGO rms 0.57 m against 0.84 m with 1 deg.
   double sigma_yaw_deg = 0.3;
@@ -100,7 +103,7 @@ struct FeatureFallbackConfig {
   // correspondence distance (its basin): features are then tried first.
   double basin_sigmas = 3.0;
   // Also try features when ICP from the guess failed or was rejected.
-  bool on_icp_rejected = true;
+  bool on_icp_rejected = false;
   // The refined result is kept only when its squared Mahalanobis distance
   // from the guess (6 DoF) is below this (chi-square, 6 dof, 99%: 16.8);
   // otherwise it is an aliased solution (a lattice period off) and dropped.
