@@ -218,14 +218,21 @@ registration::PointCloud Pipeline::withRecentScans(const registration::PointClou
   return merged;
 }
 
+// The odometry's information over the path, and the ICP prior it makes
+// when degeneracy handling is on.
+std::optional<registration::MotionPrior> Pipeline::odometryPrior(Match& match,
+                                                                 const Eigen::Isometry3d& T_target_source_guess,
+                                                                 double path_distance_m) const {
+  match.prior_information = priorInformation(odometryUncertainty(setup_.pipeline.degeneracy, path_distance_m));
+  if (!setup_.pipeline.degeneracy.handle) return std::nullopt;
+  return registration::MotionPrior{T_target_source_guess, match.prior_information};
+}
+
 Pipeline::Match Pipeline::matchWithPrior(const registration::PreparedCloud& source,
                                          const registration::PreparedCloud& target,
                                          const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const {
   Match match;
-  match.prior_information = priorInformation(odometryUncertainty(setup_.pipeline.degeneracy, path_distance_m));
-  std::optional<registration::MotionPrior> prior;
-  if (setup_.pipeline.degeneracy.handle)
-    prior = registration::MotionPrior{T_target_source_guess, match.prior_information};
+  const auto prior = odometryPrior(match, T_target_source_guess, path_distance_m);
   match.result = registration_->align(source, target, T_target_source_guess, prior);
   return match;
 }
@@ -253,10 +260,7 @@ std::optional<Pipeline::Match> Pipeline::matchFeatures(
     const registration::PreparedCloud& target, const Eigen::Isometry3d& T_target_source_guess, double path_distance_m,
     const GuessUncertainty& guess, bool poor_guess) {
   Match match;
-  match.prior_information = priorInformation(odometryUncertainty(setup_.pipeline.degeneracy, path_distance_m));
-  std::optional<registration::MotionPrior> prior;
-  if (setup_.pipeline.degeneracy.handle)
-    prior = registration::MotionPrior{T_target_source_guess, match.prior_information};
+  const auto prior = odometryPrior(match, T_target_source_guess, path_distance_m);
   const auto outcome =
       fallback_->align(source_id, source, target_id, target, T_target_source_guess, guess, prior, poor_guess);
   stats_.feature_fallback = fallback_->stats();

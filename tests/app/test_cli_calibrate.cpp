@@ -14,6 +14,7 @@
 #include "tslam/app/pipeline.hpp"
 #include "tslam/estimation/calibration/motion_pairs.hpp"
 #include "tslam/estimation/calibration/synthetic_tracker.hpp"
+#include "tslam/estimation/ekf.hpp"
 
 namespace app = tslam::app;
 namespace cal = tslam::estimation::calibration;
@@ -26,12 +27,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, double yaw) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(x, y, z);
-  T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  return T;
+  return tslam::estimation::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
 }
 
 // The LIDAR mounting to recover (the default configuration says 0.25, 0, 0.75, yaw -90).

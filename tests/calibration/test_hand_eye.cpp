@@ -9,6 +9,7 @@
 
 #include "tslam/estimation/calibration/hand_eye.hpp"
 #include "tslam/estimation/calibration/motion_pairs.hpp"
+#include "tslam/estimation/ekf.hpp"
 #include "tslam/estimation/lie.hpp"
 
 using namespace tslam;
@@ -20,12 +21,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, double yaw) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(x, y, z);
-  T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  return T;
+  return tslam::estimation::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
 }
 
 // The simulator's LIDAR mounting, slightly tilted so no angle is trivially 0.

@@ -9,6 +9,7 @@
 
 #include "tslam/estimation/calibration/synthetic_tracker.hpp"
 #include "tslam/estimation/calibration/tracker_model.hpp"
+#include "tslam/estimation/ekf.hpp"
 
 using namespace tslam::estimation::calibration;
 using Catch::Contains;
@@ -19,12 +20,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kTrackerNoise = 5e-5;  // 50 um per coordinate, a laser tracker at a few metres
 
 Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, double yaw) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(x, y, z);
-  T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  return T;
+  return tslam::estimation::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
 }
 
 // The synthetic survey, with poses slightly tilted so no angle is trivially 0.

@@ -123,6 +123,8 @@ class Pipeline {
   void keepForAccumulation(const Cloud& cloud, const Eigen::Isometry3d& T_motion_robot);
   registration::PointCloud withRecentScans(const registration::PointCloud& cloud_robot,
                                            const Eigen::Isometry3d& T_motion_robot);
+  std::optional<registration::MotionPrior> odometryPrior(Match& match, const Eigen::Isometry3d& T_target_source_guess,
+                                                         double path_distance_m) const;
   Match matchWithPrior(const registration::PreparedCloud& source, const registration::PreparedCloud& target,
                        const Eigen::Isometry3d& T_target_source_guess, double path_distance_m) const;
   // Features first where the guess is poor; ICP from the guess otherwise (or
