@@ -2,7 +2,8 @@
 // normal equations, sparse Cholesky (sparse_cholesky.hpp) on a block fill-reducing
 // ordering (ordering.hpp),
 // Nielsen's damping update (Madsen, Nielsen & Tingleff, "Methods for
-// non-linear least squares problems", 2004, eq. 2.21).
+// non-linear least squares problems", 2004, eq. 2.21) with a decrease that
+// grows over runs of near-exact steps (runLm).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -260,7 +261,7 @@ void runLm(LmProblem<M>& problem, Cache& cache, const LmOptions& options, Optimi
   }
   Eigen::SparseMatrix<double> H_damped;
   Eigen::VectorXd gradient, damping(H.rows());
-  double lambda = options.initial_lambda, nu = 2.0, cost = summary.cost_initial;
+  double lambda = options.initial_lambda, nu = 2.0, mu = 3.0, cost = summary.cost_initial;
   bool linearise = true;
   const auto& diagonal = cache.system.diagonalIndices();
   for (summary.iterations = 0; summary.iterations < options.max_iterations;) {
@@ -296,7 +297,13 @@ void runLm(LmProblem<M>& problem, Cache& cache, const LmOptions& options, Optimi
         cost = new_cost;
         summary.cost_final = new_cost, summary.chi2_final = new_chi2;
         ++summary.accepted_steps;
-        lambda = std::max(1e-15, lambda * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain - 1.0, 3)));
+        // Nielsen's factor, bounded by 1/mu instead of 1/3: mu = 3, 6, 12, ...
+        // over consecutive steps whose factor is below 1/3 (gain > 0.94: the
+        // model was near exact, the damping only kept the step short), as nu
+        // doubles over consecutive rejections.
+        const double factor = 1.0 - std::pow(2.0 * gain - 1.0, 3);
+        lambda = std::max(1e-15, lambda * std::max(1.0 / mu, factor));
+        mu = factor <= 1.0 / 3.0 ? 2.0 * mu : 3.0;
         nu = 2.0;
         linearise = true;
         if (decrease <= options.function_tolerance * cost) {
@@ -309,6 +316,7 @@ void runLm(LmProblem<M>& problem, Cache& cache, const LmOptions& options, Optimi
       return;
     }
     if (!accepted) {
+      mu = 3.0;
       lambda *= nu;
       nu *= 2.0;
       if (lambda > options.max_lambda) {

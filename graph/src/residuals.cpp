@@ -53,9 +53,20 @@ Eigen::Matrix3d expSo3(const Eigen::Vector3d& w) {
   return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
 }
 
+Eigen::Matrix3d leftJacobianSo3(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  const Eigen::Matrix3d W = skew(w);
+  if (angle < 1e-5) return Eigen::Matrix3d::Identity() + 0.5 * W + W * W / 6.0;
+  const double a2 = angle * angle;
+  return Eigen::Matrix3d::Identity() + (1.0 - std::cos(angle)) / a2 * W +
+         (angle - std::sin(angle)) / (a2 * angle) * W * W;
+}
+
+// T Exp(xi): translation R V(dw) dt, so a constant twist moves a pose along a
+// screw (a rigid rotation about a fixed axis is a straight line in delta).
 Se3Pose retract(const Se3Pose& p, const Vector6d& delta) {
   Se3Pose out;
-  out.t = p.t + p.R * delta.head<3>();
+  out.t = p.t + p.R * (leftJacobianSo3(delta.tail<3>()) * delta.head<3>());
   out.R = p.R * expSo3(delta.tail<3>());
   return out;
 }

@@ -122,6 +122,33 @@ TEST_CASE("incremental add and reoptimise equals the batch solution") {
     CHECK((incremental.estimate(k).translation() - batch.estimate(k).translation()).norm() < 1e-6);
 }
 
+TEST_CASE("a stiff arm rotated about a weak joint comes back in a few LM iterations") {
+  // The flat valley of real graphs (parking-garage): a rigid part of the graph
+  // turning about a pivot costs little. Vertex 0 is fixed; edge 0-1 holds
+  // vertex 1's position stiffly and its rotation weakly; the arm 1..20 is
+  // stiff. Start: the arm turned by 1 rad about vertex 1. With the group
+  // exponential as retraction the turn is a straight line in the tangent
+  // space (Newton on the joint angle): 10 iterations; with t + R dt the arm
+  // stretches along the tangents (gain stuck near 0.57): not converged after
+  // 100. The stiff arm's diagonal makes the initial damping 1e6 times the
+  // joint's curvature: with Nielsen's decrease bounded by 1/3, 21.
+  PoseGraph g;
+  const int n = 21;
+  const Eigen::Isometry3d turn =
+      translation(1, 0, 0) * Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()) * translation(-1, 0, 0);
+  g.addVertex(0, Eigen::Isometry3d::Identity(), true);
+  for (int k = 1; k < n; ++k) g.addVertex(k, turn * translation(k, 0, 0));
+  Edge joint = edgeBetween(0, 1, translation(1, 0, 0), 1e6);
+  joint.information.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity();
+  g.addEdge(joint);
+  for (int k = 1; k + 1 < n; ++k) g.addEdge(edgeBetween(k, k + 1, translation(1, 0, 0), 1e6));
+  const OptimizeSummary s = g.optimize();
+  INFO("iterations " << s.iterations << ", termination " << terminationName(s.termination));
+  CHECK(s.chi2_final < 1e-12);
+  CHECK((g.estimate(n - 1).translation() - Eigen::Vector3d(n - 1, 0, 0)).norm() < 1e-6);
+  CHECK(s.iterations <= 12);
+}
+
 TEST_CASE("a second optimise on an unchanged graph reuses the symbolic analysis") {
   std::mt19937 rng(2);
   test::RingGraph ring = test::ringGraph(30, Dimension::kSE2, rng, 0.05, 0.01);

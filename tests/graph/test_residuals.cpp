@@ -57,6 +57,34 @@ TEST_CASE("SE(2) edge Jacobians match numerical differentiation") {
   }
 }
 
+TEST_CASE("the SE(3) retraction is the group exponential T Exp(delta)") {
+  // Exp of the 4x4 twist matrix by its power series: independent of V(w).
+  auto expTwist = [](const Vector6d& d) {
+    Eigen::Matrix4d X = Eigen::Matrix4d::Zero();
+    X.topLeftCorner<3, 3>() << 0, -d[5], d[4], d[5], 0, -d[3], -d[4], d[3], 0;
+    X.topRightCorner<3, 1>() = d.head<3>();
+    Eigen::Matrix4d sum = Eigen::Matrix4d::Identity(), term = Eigen::Matrix4d::Identity();
+    for (int k = 1; k < 60; ++k) sum += (term = term * X / k);
+    return sum;
+  };
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Se3Pose p = toSe3(test::randomPose(rng));
+    Vector6d d;
+    for (int k = 0; k < 6; ++k) d[k] = (trial < 2 ? 1e-7 : 1.0) * n(rng);  // also the small-angle branch
+    const Eigen::Matrix4d expected = fromSe3(p).matrix() * expTwist(d);
+    const Se3Pose q = retract(p, d);
+    INFO("trial " << trial);
+    CHECK((q.t - expected.topRightCorner<3, 1>()).norm() < 1e-9);
+    CHECK((q.R - expected.topLeftCorner<3, 3>()).norm() < 1e-9);
+    // A one-parameter subgroup: ten steps of delta / 10 land where one step does.
+    Se3Pose walked = p;
+    for (int k = 0; k < 10; ++k) walked = retract(walked, (d / 10.0).eval());
+    CHECK((walked.t - q.t).norm() < 1e-9);
+  }
+}
+
 TEST_CASE("SE(3) error is g2o's translation in the measurement frame and quaternion vector part") {
   std::mt19937 rng(3);
   const Eigen::Isometry3d Ti = test::randomPose(rng), Tj = test::randomPose(rng), Z = test::randomPose(rng);

@@ -3,7 +3,9 @@
 // to the solver's right perturbation of each pose.
 //
 // SE(3): E = Z^-1 * Ti^-1 * Tj, error = [t_E; vec(q_E)] with q_E's w >= 0;
-//        perturbation T <- (t + R dt, R Exp(dw)), tangent order (dt, dw).
+//        perturbation T <- T Exp(dt, dw) (the SE(3) exponential:
+//        (t + R V(dw) dt, R Exp(dw))), tangent order (dt, dw); to first
+//        order (t + R dt, R Exp(dw)), which is what the Jacobians are.
 // SE(2): error = [R_z^T (R_i^T (t_j - t_i) - t_z); wrap(th_j - th_i - th_z)];
 //        perturbation (t + R dt, th + dth).
 #include <Eigen/Core>
@@ -33,7 +35,14 @@ double wrapAngle(double a);
 // Exp of so(3), exact for small angles too.
 Eigen::Matrix3d expSo3(const Eigen::Vector3d& w);
 
-// Right retraction of the solver: x [+] delta.
+// V(w) of SO(3) (its left Jacobian): Exp_SE3(dt, w) has translation V(w) dt.
+Eigen::Matrix3d leftJacobianSo3(const Eigen::Vector3d& w);
+
+// Right retraction of the solver: x [+] delta. SE(3): T Exp(delta), the
+// group exponential (against t + R dt, with Nielsen's damping: 26 -> 15 LM
+// iterations on parking-garage, 18 -> 11 on sphere2500; docs/benchmarks.md).
+// SE(2): t + R dt, th + dth (the SE(2) exponential was measured and not
+// taken: manhattan 27 -> 40 iterations, though MIT and CSAIL gain).
 Se3Pose retract(const Se3Pose& p, const Vector6d& delta);
 Se2Pose retract(const Se2Pose& p, const Eigen::Vector3d& delta);
 
