@@ -54,6 +54,13 @@ sysroot_packages=(
   libusb-1.0-0-dev libgpiod-dev
   catch2 libsuitesparse-dev
 )
+# mmdebstrap leaves device nodes in dev/ (ptmx, null, tty, shm/). `qemu-aarch64
+# -L SYSROOT` opens a path inside the sysroot when it exists there: the
+# sysroot's /dev/ptmx, outside any devpts mount, allocates no pseudo-terminal.
+# Linking needs no device nodes: without them the host's /dev is used.
+drop_device_nodes() {
+  [ ! -e "$1/dev" ] || "${sudo_cmd[@]}" rm -rf "$1/dev"
+}
 make_sysroot() {
   local here sysroot stamp wanted
   here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -62,6 +69,7 @@ make_sysroot() {
   wanted="${sysroot_packages[*]}"
   if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$wanted" ]; then
     echo "install-deps: arm64 sysroot present at $sysroot"
+    drop_device_nodes "$sysroot"
     return
   fi
   echo "install-deps: unpacking the arm64 sysroot into $sysroot"
@@ -80,6 +88,7 @@ make_sysroot() {
   for alt in blas/libblas.so blas/libblas.so.3 lapack/liblapack.so lapack/liblapack.so.3; do
     [ -e "$lib/$alt" ] && "${sudo_cmd[@]}" ln -sfn "$alt" "$lib/$(basename "$alt")"
   done
+  drop_device_nodes "$sysroot"
   echo "$wanted" | "${sudo_cmd[@]}" tee "$stamp" >/dev/null
 }
 
