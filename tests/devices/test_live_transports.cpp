@@ -10,6 +10,7 @@
 #include <catch2/catch.hpp>
 #include <thread>
 
+#include "emulation.hpp"
 #include "fake_slcan_adapter.hpp"
 #include "pty_pair.hpp"
 #include "sim_feed.hpp"
@@ -40,6 +41,7 @@ int freeUdpPort() {
 }  // namespace
 
 TEST_CASE("all sensors through real transports (slcan pty, serial pty, UDP) merged from the configuration") {
+  if (tslam::test::underEmulator()) TSLAM_SKIP("every sensor at real rate: the readers under qemu cannot keep up");
   sim::Simulator sim(tslam::test::smallSim(1.0, true, true, true));
   std::vector<SensorMessage> feed;
   while (auto m = sim.next()) feed.push_back(std::move(*m));

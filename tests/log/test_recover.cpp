@@ -150,6 +150,14 @@ TEST_CASE("a recording process killed mid-write is recovered every time") {
         if (i % 50 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
       }
     }
+    // Killed mid-write: some time after the recorder's first bytes (a loaded
+    // machine, or qemu in the cross build, may take long to get there).
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    std::error_code ec;
+    while (std::filesystem::file_size(path, ec) == 0 || ec) {
+      if (std::chrono::steady_clock::now() > give_up) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(120 + 37 * attempt));
     ::kill(child, SIGKILL);
     int status = 0;

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "emulation.hpp"
+
 namespace tslam::test {
 
 namespace fs = std::filesystem;
@@ -19,6 +21,8 @@ std::optional<fs::path> dataDir() {
   if (fs::is_directory(dir)) return fs::canonical(dir);
   return std::nullopt;
 }
+
+bool underEmulator() { return !std::string(TSLAM_TEST_EMULATOR).empty(); }
 
 void skip(const std::string& reason) { std::cout << "TSLAM-SKIP: " << reason << std::endl; }
 
