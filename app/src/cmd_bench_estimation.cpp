@@ -7,6 +7,7 @@
 // with it for wheel+IMU+VO (optionally shorter and at a lower camera rate).
 // The simulator's sensor streams are seeded per sensor, so the encoder and
 // IMU data of both passes are identical.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -16,6 +17,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -161,7 +163,7 @@ class TrueGyroBias {
 };
 
 // One CSV row per combination at 10 Hz: errors in the true robot frame
-// and the filter's own sigmas, the gyro bias and wheel calibration.
+// and the filter's own sigmas, the gyro bias, wheel calibration and VO bias.
 void traceRow(std::ostream& out, const Combination& k, double t_s, double driven_m, double speed_m_s,
               const Eigen::Isometry3d& T_world_robot, const Eigen::Vector3d& true_gyro_bias) {
   const auto pose = k.odometry.ekf().latest();
@@ -172,15 +174,17 @@ void traceRow(std::ostream& out, const Combination& k, double t_s, double driven
   const est::Vector6d e = poseError(*pose, T_world_robot);
   const double nees = e.dot(pose->covariance.ldlt().solve(e));
   const Eigen::Vector3d bg = k.odometry.ekf().gyroBias(), c = k.odometry.ekf().wheelCalibration();
+  const est::Vector6d vb = k.odometry.ekf().voBias();
   const Eigen::MatrixXd P = k.odometry.ekf().stateCovariance();
   out << k.name << ',' << t_s << ',' << driven_m << ',' << speed_m_s << ',' << d_robot.x() << ',' << d_robot.y() << ','
       << std::sqrt(pose->covariance(1, 1)) << ',' << yaw_err << ',' << std::sqrt(pose->covariance(5, 5)) * 180.0 / kPi
       << ',' << nees << ',' << bg.z() << ',' << std::sqrt(P(14, 14)) << ',' << true_gyro_bias.z() << ',' << c.z() << ','
-      << std::sqrt(P(20, 20)) << '\n';
+      << std::sqrt(P(20, 20)) << ',' << vb(4) << ',' << vb(5) << ',' << std::sqrt(P(26, 26)) << '\n';
 }
 constexpr const char* kTraceHeader =
     "combination,t_s,driven_m,speed_m_s,along_err_m,lateral_err_m,lateral_sigma_m,yaw_err_deg,yaw_sigma_deg,nees,"
-    "gyro_bias_z,gyro_bias_z_sigma,true_gyro_bias_z,wheel_yaw_per_m,wheel_yaw_per_m_sigma\n";
+    "gyro_bias_z,gyro_bias_z_sigma,true_gyro_bias_z,wheel_yaw_per_m,wheel_yaw_per_m_sigma,vo_pitch_bias_per_m,"
+    "vo_yaw_bias_per_m,vo_yaw_bias_per_m_sigma\n";
 
 void recordCheckpoint(Combination& k, std::size_t i, const Eigen::Isometry3d& T_world_robot) {
   const auto pose = k.odometry.ekf().latest();
@@ -207,6 +211,143 @@ void reportProgress(const std::vector<Combination>& combos, std::size_t i, const
               << k.nees_sum / static_cast<double>(std::max<std::size_t>(k.nees_samples, 1)) << "\n";
   }
 }
+
+// VO's error per increment against the truth, in the robot frame as the
+// filter uses it (T_vo = T_true Exp(e)): what the filter's VO noise model
+// has to represent. Moving increments are also grouped in blocks of
+// kVoBlock: were the error white, the block means would scatter by
+// sd / sqrt(kVoBlock); a bias shows as a mean, a slowly varying one as a
+// larger scatter of the block means.
+class VoErrorStats {
+ public:
+  static constexpr std::size_t kVoBlock = 100;
+  void add(const est::Vector6d& error, const est::Matrix6d& covariance_robot, double distance_m) {
+    if (distance_m < kStillM) {
+      ++still_;
+      still_sum_ += error;
+      still_sq_ += error.cwiseAbs2();
+      return;
+    }
+    if (distance_m < kMovingM) return;  // starting or stopping
+    ++moving_;
+    sum_ += error;
+    sq_ += error.cwiseAbs2();
+    driven_m_ += distance_m;
+    nees_sum_ += error.dot(covariance_robot.ldlt().solve(error));
+    block_sum_ += error;
+    if (++block_count_ == kVoBlock) {
+      blocks_.push_back(block_sum_ / static_cast<double>(kVoBlock));
+      block_sum_.setZero();
+      block_count_ = 0;
+    }
+  }
+  nlohmann::json toJson() const {
+    nlohmann::json j;
+    j["moving_increments"] = moving_;
+    j["still_increments"] = still_;
+    j["order"] = "x, y, z (m), roll, pitch, yaw (rad), robot frame";
+    if (moving_ > 0) {
+      const double n = static_cast<double>(moving_);
+      const est::Vector6d mean = sum_ / n;
+      j["moving_mean_per_increment"] = vec(mean);
+      j["moving_sd_per_increment"] = vec((sq_ / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt());
+      j["moving_mean_distance_m"] = driven_m_ / n;
+      j["bias_per_metre"] = vec(sum_ / driven_m_);
+      j["nees_mean"] = nees_sum_ / n;
+    }
+    if (blocks_.size() > 1) {
+      est::Vector6d m = est::Vector6d::Zero(), q = est::Vector6d::Zero();
+      for (const auto& b : blocks_) m += b;
+      m /= static_cast<double>(blocks_.size());
+      for (const auto& b : blocks_) q += (b - m).cwiseAbs2();
+      j["blocks"] = blocks_.size();
+      j["block_means_sd"] = vec((q / static_cast<double>(blocks_.size() - 1)).cwiseSqrt());
+    }
+    if (still_ > 0) {
+      const double n = static_cast<double>(still_);
+      const est::Vector6d mean = still_sum_ / n;
+      j["still_mean_per_increment"] = vec(mean);
+      j["still_sd_per_increment"] = vec((still_sq_ / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt());
+    }
+    return j;
+  }
+
+ private:
+  static constexpr double kStillM = 1e-4, kMovingM = 0.1;  // per increment (cruise at 10 Hz: 0.15 m)
+  static std::vector<double> vec(const est::Vector6d& v) { return {v.data(), v.data() + 6}; }
+  std::size_t moving_ = 0, still_ = 0, block_count_ = 0;
+  est::Vector6d sum_ = est::Vector6d::Zero(), sq_ = est::Vector6d::Zero(), block_sum_ = est::Vector6d::Zero();
+  est::Vector6d still_sum_ = est::Vector6d::Zero(), still_sq_ = est::Vector6d::Zero();
+  double driven_m_ = 0, nees_sum_ = 0;
+  std::vector<est::Vector6d> blocks_;
+};
+
+// Recorded VO increments (--vo-record), one CSV line each: stamp_from_ns,
+// stamp_ns, T_from_to_camera as x y z qw qx qy qz, the 36 covariance
+// entries row by row, then (for analysis, not read back) the error against
+// the truth in the robot frame and the true distance. VO never reads the
+// filter, so a replay (--vo-replay) feeds the filter what a live camera
+// pass would, without rendering.
+constexpr const char* kVoRecordHeader =
+    "stamp_from_ns,stamp_ns,x,y,z,qw,qx,qy,qz,covariance_row_major_36,error_x,error_y,error_z,error_roll,error_pitch,"
+    "error_yaw,true_distance_m\n";
+
+void writeVoIncrement(std::ostream& out, const est::VoIncrement& vo, const est::Vector6d& error, double distance_m) {
+  const Eigen::Quaterniond q(vo.T_from_to_camera.linear());
+  const Eigen::Vector3d t = vo.T_from_to_camera.translation();
+  out << hal::toNanoseconds(vo.stamp_from) << ',' << hal::toNanoseconds(vo.stamp) << ',' << t.x() << ',' << t.y() << ','
+      << t.z() << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z();
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) out << ',' << vo.covariance(r, c);
+  for (int i = 0; i < 6; ++i) out << ',' << error(i);
+  out << ',' << distance_m << '\n';
+}
+
+std::deque<est::VoIncrement> readVoIncrements(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CommandFailure("bench estimation: cannot read the VO record " + path);
+  std::deque<est::VoIncrement> out;
+  std::string line;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (number == 1) continue;  // header
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream fields(line);
+    std::int64_t from_ns = 0, to_ns = 0;
+    double x[7 + 36 + 7];
+    fields >> from_ns >> to_ns;
+    for (double& v : x) fields >> v;
+    if (!fields || !(fields >> std::ws).eof() || !std::isfinite(x[0]))
+      throw CommandFailure("bench estimation: " + path + " line " + std::to_string(number) +
+                           ": expected 2 stamps and 50 numbers");
+    est::VoIncrement vo;
+    vo.stamp_from = hal::timeFromNanoseconds(from_ns);
+    vo.stamp = hal::timeFromNanoseconds(to_ns);
+    vo.T_from_to_camera.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
+    vo.T_from_to_camera.linear() = Eigen::Quaterniond(x[3], x[4], x[5], x[6]).normalized().toRotationMatrix();
+    for (int i = 0; i < 36; ++i) vo.covariance(i / 6, i % 6) = x[7 + i];
+    out.push_back(vo);
+  }
+  return out;
+}
+
+// What the VO pass does with the camera: live (render and run VO), or
+// replay a record; either way it measures VO's error.
+struct VoSource {
+  std::ostream* record = nullptr;
+  std::deque<est::VoIncrement> replay;  // remaining, in stamp order
+  bool replaying = false;
+  VoErrorStats stats;
+  Eigen::Isometry3d T_robot_camera = Eigen::Isometry3d::Identity();
+
+  void measure(const est::VoIncrement& vo, const hal::sim::Simulator& sim) {
+    const Eigen::Isometry3d T_true = sim.T_world_robot(vo.stamp_from).inverse() * sim.T_world_robot(vo.stamp);
+    const Eigen::Isometry3d T_vo = T_robot_camera * vo.T_from_to_camera * T_robot_camera.inverse();
+    const est::Matrix6d Ad = est::adjointSE3(T_robot_camera);
+    const est::Vector6d error = est::logSE3(T_true.inverse() * T_vo);
+    if (record) writeVoIncrement(*record, vo, error, T_true.translation().norm());
+    stats.add(error, Ad * vo.covariance * Ad.transpose(), T_true.translation().norm());
+  }
+};
 
 using Checkpoints = std::vector<std::pair<std::string, double>>;
 
@@ -255,6 +396,30 @@ nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints&
   return j;
 }
 
+// Per axis: translation in mm, rotation in mdeg (per increment), bias per metre driven.
+void printVoError(const nlohmann::json& e) {
+  if (!e.contains("moving_mean_per_increment")) return;
+  std::cout << "\nVO error per increment against the truth, robot frame (" << e["moving_increments"].get<std::size_t>()
+            << " moving increments, " << e["moving_mean_distance_m"].get<double>() << " m each; "
+            << e["still_increments"].get<std::size_t>() << " still); NEES mean " << e["nees_mean"].get<double>()
+            << " (chi-square(6) mean 6)\n";
+  const char* axis[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+  auto scaled = [](const nlohmann::json& v, int i) { return v[i].get<double>() * (i < 3 ? 1e3 : 180e3 / kPi); };
+  std::cout << std::left << std::setw(7) << "axis" << std::right << std::setw(10) << "mean" << std::setw(10) << "sd"
+            << std::setw(14) << "sd of means" << std::setw(13) << "if white" << std::setw(16) << "bias per m"
+            << "   (mm or mdeg per increment; bias in mm/m or mdeg/m)\n";
+  for (int i = 0; i < 6; ++i) {
+    std::cout << std::left << std::setw(7) << axis[i] << std::right << std::setw(10)
+              << scaled(e["moving_mean_per_increment"], i) << std::setw(10) << scaled(e["moving_sd_per_increment"], i);
+    if (e.contains("block_means_sd"))
+      std::cout << std::setw(14) << scaled(e["block_means_sd"], i) << std::setw(13)
+                << scaled(e["moving_sd_per_increment"], i) / std::sqrt(static_cast<double>(VoErrorStats::kVoBlock));
+    else
+      std::cout << std::setw(27) << "";
+    std::cout << std::setw(16) << scaled(e["bias_per_metre"], i) << "\n";
+  }
+}
+
 void printText(const nlohmann::json& j) {
   std::cout << std::fixed << std::setprecision(3);
   std::cout << "EKF open-chain drift on the simulated ring (camera " << j["camera_rate_hz"].get<double>() << " Hz)\n";
@@ -292,7 +457,9 @@ void printText(const nlohmann::json& j) {
               << " samples); position alone " << n["position_mean"].get<double>() << ", rotation alone "
               << n["rotation_mean"].get<double>() << " (chi-square(3) mean 3)\n";
   }
-  std::cout << "\nThroughput\n";
+  printVoError(j["vo_error"]);
+  std::cout << "\nThroughput" << (j["vo_replayed"].get<bool>() ? " (VO replayed: its time is the EKF update only)" : "")
+            << "\n";
   for (const auto& c : j["combinations"]) {
     std::cout << std::left << std::setw(14) << c["name"].get<std::string>() << std::right << " EKF "
               << c["ekf_us_per_imu_sample"].get<double>() << " us per IMU sample (headroom at 200 Hz: x"
@@ -313,6 +480,8 @@ struct BenchOptions {
   bool pipeline_defaults = false;  // the estimation defaults the pipeline runs, not matched to the simulator
   std::string trace_csv;
   std::string config_file;  // estimation and simulator settings (default: the built-in defaults)
+  std::string vo_record;    // write the VO increments of the camera pass (CSV)
+  std::string vo_replay;    // feed recorded VO increments instead of rendering the camera
   std::uint64_t seed = 1;
 };
 
@@ -329,9 +498,27 @@ hal::sim::SimConfig benchSim(const Config& base, const BenchOptions& opt, double
   return sc;
 }
 
-// Feeds one simulation to the combinations until target_m is driven.
+// Recorded increments stamped before `t` go to every combination: a live
+// camera frame comes after the encoder and IMU messages of its own stamp
+// (the simulator breaks ties by stream), and so does its increment here.
+void replayVo(VoSource& vo, hal::Time t, std::vector<Combination>& combos, const hal::sim::Simulator& sim) {
+  while (!vo.replay.empty() && vo.replay.front().stamp < t) {
+    for (auto& k : combos) {
+      const auto t0 = Clock::now();
+      k.odometry.ekf().addVo(vo.replay.front());
+      k.vo_busy_s += seconds(Clock::now() - t0);
+      ++k.vo_frames;
+      ++k.vo_estimates;
+    }
+    vo.measure(vo.replay.front(), sim);
+    vo.replay.pop_front();
+  }
+}
+
+// Feeds one simulation to the combinations until target_m is driven; `vo`
+// (the VO pass) measures VO's error and may replay recorded increments.
 void runPass(hal::sim::Simulator& sim, std::vector<Combination>& combos, const Checkpoints& checkpoints,
-             double target_m, std::ostream* trace) {
+             double target_m, std::ostream* trace, VoSource* vo) {
   const double start_m = sim.trajectory().routeDistance(hal::Time{});
   TrueGyroBias true_bias(sim.T_robot_imu().linear());
   std::size_t next_checkpoint = 0, imu_samples = 0;
@@ -341,6 +528,7 @@ void runPass(hal::sim::Simulator& sim, std::vector<Combination>& combos, const C
     const bool is_imu = std::holds_alternative<hal::ImuSample>(*message);
     const bool is_camera = std::holds_alternative<hal::RgbdFrame>(*message);
     if (!is_imu && !is_camera && !std::holds_alternative<hal::EncoderTicks>(*message)) continue;
+    if (vo && vo->replaying) replayVo(*vo, hal::stampOf(*message), combos, sim);
     for (auto& k : combos) {
       const auto t0 = Clock::now();
       k.odometry.process(*message);
@@ -349,7 +537,10 @@ void runPass(hal::sim::Simulator& sim, std::vector<Combination>& combos, const C
         k.vo_busy_s += busy;
         if (k.odometry.config().ekf.vo.enabled) {
           ++k.vo_frames;
-          if (k.odometry.lastVo().increment) ++k.vo_estimates;
+          if (k.odometry.lastVo().increment) {
+            ++k.vo_estimates;
+            if (vo && &k == &combos.front()) vo->measure(*k.odometry.lastVo().increment, sim);
+          }
         }
       } else {
         k.odometry_busy_s += busy;
@@ -406,16 +597,31 @@ void runBench(const BenchOptions& opt) {
   std::vector<Combination> blind;
   blind.push_back(makeCombination("wheel", estimation, false, false, T_start, checkpoints.size()));
   blind.push_back(makeCombination("wheel+imu", estimation, true, false, T_start, checkpoints.size()));
-  runPass(blind_sim, blind, checkpoints, target_m, trace.get());
+  runPass(blind_sim, blind, checkpoints, target_m, trace.get(), nullptr);
 
-  hal::sim::Simulator camera_sim(benchSim(base, opt, vo_target_m, true));
+  VoSource vo;
+  std::unique_ptr<std::ofstream> record;
+  if (!opt.vo_record.empty()) {
+    record = std::make_unique<std::ofstream>(opt.vo_record);
+    if (!*record) throw CommandFailure("bench estimation: cannot write the VO record " + opt.vo_record);
+    *record << std::setprecision(17) << kVoRecordHeader;
+    vo.record = record.get();
+  }
+  if (!opt.vo_replay.empty()) {
+    vo.replay = readVoIncrements(opt.vo_replay);
+    vo.replaying = true;
+  }
+  hal::sim::Simulator camera_sim(benchSim(base, opt, vo_target_m, !vo.replaying));
+  vo.T_robot_camera = camera_sim.T_robot_camera();
   std::vector<Combination> seeing;
   seeing.push_back(makeCombination("wheel+imu+vo", estimation, true, true, T_start, checkpoints.size()));
-  runPass(camera_sim, seeing, checkpoints, vo_target_m, trace.get());
+  runPass(camera_sim, seeing, checkpoints, vo_target_m, trace.get(), &vo);
 
   std::vector<Combination> all = std::move(blind);
   for (auto& k : seeing) all.push_back(std::move(k));
-  const nlohmann::json j = toJson(all, checkpoints, opt.camera_rate_hz);
+  nlohmann::json j = toJson(all, checkpoints, opt.camera_rate_hz);
+  j["vo_replayed"] = vo.replaying;
+  j["vo_error"] = vo.stats.toJson();
   if (opt.json)
     std::cout << j.dump(2) << "\n";
   else
@@ -445,6 +651,11 @@ void addBenchEstimationCommand(CLI::App& bench) {
                 "run the estimation section as it is (as the pipeline does), not matched to the simulator");
   cmd->add_option("--trace", opt->trace_csv, "write errors, sigmas, gyro bias and wheel calibration at 10 Hz (CSV)");
   cmd->add_option("--seed", opt->seed, "simulator seed");
+  cmd->add_option("--vo-record", opt->vo_record, "write the camera pass's VO increments (CSV) for --vo-replay");
+  cmd->add_option("--vo-replay", opt->vo_replay,
+                  "feed VO increments recorded by --vo-record (same seed and camera settings) instead of rendering "
+                  "the camera: the wheel+IMU+VO pass in seconds")
+      ->check(CLI::ExistingFile);
   cmd->callback([opt] {
     try {
       runBench(*opt);

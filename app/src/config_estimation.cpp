@@ -79,6 +79,15 @@ void describe(ConfigVisitor& v, est::EkfConfig& c) {
   v.field("camera_xyz_rpy_robot", c.camera_xyz_rpy_robot, 6,
           "camera pose on the robot T_robot_camera: x, y, z (m), roll, pitch, yaw (rad)");
   v.field("vo_covariance_scale", c.vo_covariance_scale, "multiplies the visual-odometry covariance", Range::positive());
+  v.field("vo_bias_translation_sigma", c.vo_bias_translation_sigma,
+          "initial doubt on VO's translation bias per metre driven forward (relative; 0 with its walk: no bias)",
+          Range::atLeast(0));
+  v.field("vo_bias_rotation_sigma_rad_m", c.vo_bias_rotation_sigma_rad_m,
+          "initial doubt on VO's rotation bias per metre driven forward (rad/m)", Range::atLeast(0));
+  v.field("vo_bias_translation_walk", c.vo_bias_translation_walk,
+          "random walk of VO's translation bias per sqrt(metre driven)", Range::atLeast(0));
+  v.field("vo_bias_rotation_walk_rad_m", c.vo_bias_rotation_walk_rad_m,
+          "random walk of VO's rotation bias per sqrt(metre driven) (rad/m)", Range::atLeast(0));
   v.field("initial_attitude_sigma_rad", c.initial_attitude_sigma_rad, "initial roll/pitch uncertainty",
           Range::positive());
   v.field("initial_velocity_sigma_m_s", c.initial_velocity_sigma_m_s, "initial velocity uncertainty",

@@ -9,10 +9,10 @@ namespace tslam::estimation {
 
 namespace {
 
-constexpr int kN = 21;  // error-state dimension
+constexpr int kN = 27;  // error-state dimension
 using MatrixNd = Eigen::Matrix<double, kN, kN>;
 // Offsets of the error-state blocks.
-constexpr int kP = 0, kTheta = 3, kV = 6, kW = 9, kBg = 12, kBa = 15, kC = 18;
+constexpr int kP = 0, kTheta = 3, kV = 6, kW = 9, kBg = 12, kBa = 15, kC = 18, kVb = 21;
 
 struct State {
   hal::Time t{};
@@ -23,6 +23,7 @@ struct State {
   Eigen::Vector3d bg = Eigen::Vector3d::Zero();
   Eigen::Vector3d ba = Eigen::Vector3d::Zero();
   Eigen::Vector3d c = Eigen::Vector3d::Zero();  // wheel calibration
+  Vector6d vb = Vector6d::Zero();               // VO bias per metre driven forward
   MatrixNd P = MatrixNd::Identity();
   // The robot's own acceleration dv/dt (robot frame), differenced from the
   // velocity estimate over gravity_accel_window_s; kept in the state so that
@@ -86,6 +87,7 @@ UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual,
   s.bg += dx.segment<3>(kBg);
   s.ba += dx.segment<3>(kBa);
   s.c += dx.segment<3>(kC);
+  s.vb += dx.segment<6>(kVb);
   return {Outcome::accepted, {}, d2};
 }
 
@@ -99,10 +101,38 @@ PoseTwist poseTwistOf(const State& s) {
   return out;
 }
 
+// The filter carries the pose error xi = (rho, phi) to first order. An
+// error driven by a steady twist error (a wheel yaw calibration, a gyro
+// bias) has, to second order (BCH), the translation rho - (1/6) phi x rho:
+// with tens of degrees of heading error that is metres along the track
+// (wheel only, 200 m on the simulator: 8.7 m, against a first-order
+// along-track sigma of 0.5 m). Its second moment E[c c^T], c = (1/6) phi x rho,
+// with (rho, phi) ~ N(0, P) (Isserlis: mean and spread). Exact for a
+// steady twist error, zero for a heading error present from the start, so
+// conservative there; negligible when the heading is known to a few degrees.
+Eigen::Matrix3d secondOrderTranslationMoment(const Matrix6d& P) {
+  const Eigen::Matrix3d P_rr = P.topLeftCorner<3, 3>(), P_pp = P.bottomRightCorner<3, 3>();
+  const Eigen::Matrix3d P_pr = P.bottomLeftCorner<3, 3>();  // E[phi rho^T]
+  // The two (j, k, sign) with eps_ijk != 0 for each i.
+  constexpr int kCross[3][2][2] = {{{1, 2}, {2, 1}}, {{2, 0}, {0, 2}}, {{0, 1}, {1, 0}}};
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < 3; ++i)
+    for (int l = 0; l < 3; ++l)
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) {
+          const int j = kCross[i][a][0], k = kCross[i][a][1], m = kCross[l][b][0], n = kCross[l][b][1];
+          const double sign = (a == 0 ? 1.0 : -1.0) * (b == 0 ? 1.0 : -1.0);
+          // E[phi_j rho_k phi_m rho_n] of a zero-mean Gaussian.
+          M(i, l) += sign * (P_pr(j, k) * P_pr(m, n) + P_pp(j, m) * P_rr(k, n) + P_pr(j, n) * P_pr(m, k));
+        }
+  return M / 36.0;
+}
+
 PoseEstimate poseOf(const State& s) {
   PoseEstimate pose;
   static_cast<PoseTwist&>(pose) = poseTwistOf(s);
   pose.covariance = s.P.topLeftCorner<6, 6>();  // the state's own pose error: T Exp(xi)
+  pose.covariance.topLeftCorner<3, 3>() += secondOrderTranslationMoment(pose.covariance);
   return pose;
 }
 
@@ -191,6 +221,9 @@ struct Ekf::Impl {
     start.P.diagonal().segment<3>(kC) << config.wheel_scale_sigma * config.wheel_scale_sigma,
         config.wheel_lateral_sigma * config.wheel_lateral_sigma,
         config.wheel_yaw_sigma_rad_m * config.wheel_yaw_sigma_rad_m;
+    start.P.diagonal().segment<3>(kVb).setConstant(config.vo_bias_translation_sigma * config.vo_bias_translation_sigma);
+    start.P.diagonal().segment<3>(kVb + 3).setConstant(config.vo_bias_rotation_sigma_rad_m *
+                                                       config.vo_bias_rotation_sigma_rad_m);
     for (std::size_t i = 0; i < kSensorCount; ++i) {
       status[i].id = static_cast<SensorId>(i);
       status[i].enabled = use(status[i].id).enabled;
@@ -231,6 +264,10 @@ struct Ekf::Impl {
     Q.diagonal().segment<3>(kW).setConstant(c.angular_accel_noise_rad_s2 * c.angular_accel_noise_rad_s2 * dt);
     Q.diagonal().segment<3>(kBg).setConstant(c.gyro_bias_walk_rad_s2 * c.gyro_bias_walk_rad_s2 * dt);
     Q.diagonal().segment<3>(kBa).setConstant(c.accel_bias_walk_m_s3 * c.accel_bias_walk_m_s3 * dt);
+    const double driven_m = std::abs(s.v.x()) * dt;  // the VO bias walks with the distance, not the time
+    Q.diagonal().segment<3>(kVb).setConstant(c.vo_bias_translation_walk * c.vo_bias_translation_walk * driven_m);
+    Q.diagonal().segment<3>(kVb + 3).setConstant(c.vo_bias_rotation_walk_rad_m * c.vo_bias_rotation_walk_rad_m *
+                                                 driven_m);
     s.P = F * s.P * F.transpose() + Q;
   }
 
@@ -317,14 +354,23 @@ struct Ekf::Impl {
     return kalmanUpdate<6>(s, residual, H, noise, gate_chi2);
   }
 
-  // Differential VO: Log(T_r1_r2) / dt is the mean body twist (v, w).
+  // Differential VO: Log(T_r1_r2) / dt is the mean body twist (v, w) plus
+  // VO's own bias per metre times the forward speed.
   UpdateResult updateVo(State& s, const VoIncrement& m) const {
     const double dt = hal::toSeconds(m.stamp - m.stamp_from);
     const Eigen::Isometry3d T_r1_r2 = T_robot_camera * m.T_from_to_camera * T_robot_camera.inverse();
     const Matrix6d Ad = adjointSE3(T_robot_camera);
     const Vector6d twist = logSE3(T_r1_r2) / dt;
     const Matrix6d noise = Ad * m.covariance * Ad.transpose() * (config.vo_covariance_scale / (dt * dt));
-    return updateTwist(s, twist, noise, config.vo.gate_chi2);
+    Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
+    H.block<3, 3>(0, kV).setIdentity();
+    H.block<3, 3>(3, kW).setIdentity();
+    H.col(kV) += s.vb;
+    H.block<6, 6>(0, kVb) = Matrix6d::Identity() * s.v.x();
+    Vector6d predicted;
+    predicted << s.v, s.w;
+    predicted += s.vb * s.v.x();
+    return kalmanUpdate<6>(s, Vector6d(twist - predicted), H, noise, config.vo.gate_chi2);
   }
 
   // Differential odometry pose, as VO but already in the robot frame. The
@@ -578,6 +624,7 @@ Eigen::MatrixXd Ekf::stateCovariance() const { return impl_->base ? impl_->newes
 Eigen::Vector3d Ekf::gyroBias() const { return impl_->base ? impl_->newest().bg : Eigen::Vector3d::Zero(); }
 Eigen::Vector3d Ekf::accelBias() const { return impl_->base ? impl_->newest().ba : Eigen::Vector3d::Zero(); }
 Eigen::Vector3d Ekf::wheelCalibration() const { return impl_->base ? impl_->newest().c : Eigen::Vector3d::Zero(); }
+Vector6d Ekf::voBias() const { return impl_->base ? impl_->newest().vb : Vector6d::Zero(); }
 
 const EkfConfig& Ekf::config() const noexcept { return impl_->config; }
 

@@ -304,3 +304,76 @@ TEST_CASE("Odometry front end: encoder ticks and IMU messages drive the filter")
   CHECK_THAT(odometry.process(ticks).reason, Contains("zero-length interval"));
   CHECK(odometry.process(hal::RadiationReading{}).reason == "not an odometry stream");
 }
+
+namespace {
+
+// VO increments at 10 Hz along the truth with a bias per metre driven (the
+// simulator's VO has one: docs/estimation.md) and white noise matching the
+// covariance they report.
+std::vector<VoIncrement> biasedVo(const Truth& truth, const EkfConfig& config, const Vector6d& bias_per_m, double t_end,
+                                  std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Isometry3d T_robot_camera = poseFromXyzRpy(config.camera_xyz_rpy_robot);
+  const Vector6d sigma_robot(0.001, 0.001, 0.001, 2e-4, 2e-4, 2e-4);  // per 0.1 s increment
+  const Matrix6d Ad_camera_robot = adjointSE3(T_robot_camera.inverse());
+  const Matrix6d covariance_camera =
+      Ad_camera_robot * Matrix6d(sigma_robot.cwiseAbs2().asDiagonal()) * Ad_camera_robot.transpose();
+  const double dt = 0.1, forward_m_s = truth.twist.x();
+  std::vector<VoIncrement> out;
+  for (int i = 1; i * dt <= t_end + 1e-9; ++i) {
+    Vector6d noise;
+    for (int k = 0; k < 6; ++k) noise(k) = n(rng) * sigma_robot(k);
+    const Eigen::Isometry3d T_r1_r2 = expSE3((truth.twist + bias_per_m * forward_m_s) * dt) * expSE3(noise);
+    VoIncrement vo;
+    vo.stamp_from = hal::timeFromSeconds((i - 1) * dt + 0.001);
+    vo.stamp = hal::timeFromSeconds(i * dt + 0.001);
+    vo.T_from_to_camera = T_robot_camera.inverse() * T_r1_r2 * T_robot_camera;
+    vo.covariance = covariance_camera;
+    out.push_back(vo);
+  }
+  return out;
+}
+
+// Mean pose NEES at 1 Hz after 10 s of wheel, IMU and biased VO (200 m).
+double meanNeesWithBiasedVo(const EkfConfig& config) {
+  const Truth truth = circleTruth();
+  const double t_end = 200.0;
+  const Stream s = synthesize(truth, t_end, 7);
+  Vector6d bias_per_m;
+  // Scale, direction, pitch and yaw (0.34 deg/m: what makes a white model overconfident).
+  bias_per_m << -0.01, 0.01, -0.01, 0.0, -0.002, 0.006;
+  const std::vector<VoIncrement> vo = biasedVo(truth, config, bias_per_m, t_end, 8);
+  Ekf ekf(config);
+  std::size_t w = 0, v = 0;
+  double sum = 0;
+  int samples = 0;
+  for (const auto& imu : s.imu) {
+    while (w < s.wheel.size() && s.wheel[w].stamp <= imu.stamp) ekf.addWheel(s.wheel[w++]);
+    while (v < vo.size() && vo[v].stamp <= imu.stamp) ekf.addVo(vo[v++]);
+    ekf.addImu(imu);
+    const double t = hal::toSeconds(imu.stamp);
+    if (t > 10.0 && std::abs(t - std::round(t)) < 1e-6) {
+      sum += nees(*ekf.latest(), truth.T_odom_robot(t));
+      ++samples;
+    }
+  }
+  return sum / samples;
+}
+
+}  // namespace
+
+TEST_CASE("EKF with VO bias states stays consistent on biased VO; a white VO model is overconfident") {
+  EkfConfig config = testConfig();
+  // Wheels calibrated as the simulator's (0.5 % per wheel): they cannot
+  // contradict VO's scale and direction.
+  config.wheel_scale_sigma = config.wheel_lateral_sigma = 0.0025;
+  config.wheel_yaw_sigma_rad_m = 0.005;
+  const double with_bias_states = meanNeesWithBiasedVo(config);
+  config.vo_bias_translation_sigma = config.vo_bias_rotation_sigma_rad_m = 0.0;
+  config.vo_bias_translation_walk = config.vo_bias_rotation_walk_rad_m = 0.0;
+  const double white = meanNeesWithBiasedVo(config);
+  INFO("mean NEES with VO bias states " << with_bias_states << ", white VO " << white);
+  CHECK(with_bias_states < 14.449);  // chi-square(6) 95 % upper bound
+  CHECK(white > 3 * 14.449);
+}

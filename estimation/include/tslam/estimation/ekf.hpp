@@ -3,7 +3,7 @@
 // odometry, the IMU (angular rate, gravity direction) and visual odometry
 // into the pose of the robot in the open-chain `odom` frame.
 //
-// State (nominal / 21-dim error):
+// State (nominal / 27-dim error):
 //   p_odom_robot (3)   position, odom frame          error: (rho, dtheta) together
 //   R_odom_robot (3)   orientation                   an SE(3) right perturbation
 //                      T_odom_robot Exp(rho, dtheta), rho in the robot frame
@@ -16,8 +16,13 @@
 //                      radius errors are systematic; as states they make the
 //                      wheel-only covariance grow with distance as the error
 //                      does, instead of an overconfident square root.
+//   vo_bias      (6)   visual odometry's bias per metre driven forward:
+//                      VO measures (v, w) + vo_bias vx. VO's increments carry
+//                      a bias (scale, direction, pitch) that white noise
+//                      cannot represent; a random walk over the distance.
 // Motion model: constant body twist driven by white acceleration noise,
-// random-walk biases, constant wheel calibration. The odom frame is gravity-aligned (z up) with its
+// random-walk biases, constant wheel calibration, VO bias a random walk
+// over the distance driven. The odom frame is gravity-aligned (z up) with its
 // origin at the start pose.
 //
 // Measurements (each counted, gated and timed out per sensor):
@@ -25,7 +30,7 @@
 //   gyro    -> w_robot + b_gyro                   (IMU angular rate)
 //   gravity -> R_odom_robot roll/pitch, b_accel   (IMU specific force, |f| near g,
 //              minus the robot's acceleration differenced from v_robot)
-//   vo      -> v_robot, w_robot                   (differential: the relative
+//   vo      -> v_robot, w_robot, vo_bias          (differential: the relative
 //              pose between two frames, divided by their interval, is the
 //              mean body twist over it — robot_localization's "differential")
 //   odometry -> v_robot, w_robot                  (differential, as vo: the
@@ -112,6 +117,14 @@ struct EkfConfig {
   // forward (camera z = robot x, camera x = -robot y, camera y = -robot z).
   std::vector<double> camera_xyz_rpy_robot{0.35, 0.0, 0.55, -1.5707963267948966, 0.0, -1.5707963267948966};
   double vo_covariance_scale = 1.0;  // multiplies the VO covariance (trust knob)
+  // VO bias per metre driven forward, (translation, rotation): VO measures
+  // the mean twist (v, w) + vo_bias * vx. Initial sigmas, and a random walk
+  // per square root of the distance driven (the bias follows the scene).
+  // Measured on the simulator: docs/estimation.md. All four 0: a white VO.
+  double vo_bias_translation_sigma = 0.01;      // relative (m per m), each axis
+  double vo_bias_rotation_sigma_rad_m = 0.003;  // rad per m, each axis
+  double vo_bias_translation_walk = 1e-3;       // per sqrt(m driven)
+  double vo_bias_rotation_walk_rad_m = 3e-4;    // rad/m per sqrt(m driven)
 
   // Initial uncertainty at the start pose (odom origin): roll/pitch are
   // learned from gravity, position and yaw are defined as zero.
@@ -221,12 +234,13 @@ class Ekf {
   // Per sensor; stale judged at the filter's newest time.
   std::array<SensorStatus, kSensorCount> status() const;
   std::uint64_t refilteredMeasurements() const noexcept;
-  // Full error-state covariance (21x21, order as above) and the biases and
+  // Full error-state covariance (27x27, order as above) and the biases and
   // wheel calibration (for diagnostics).
   Eigen::MatrixXd stateCovariance() const;
   Eigen::Vector3d gyroBias() const;
   Eigen::Vector3d accelBias() const;
   Eigen::Vector3d wheelCalibration() const;
+  Vector6d voBias() const;  // (translation, rotation) per metre driven forward
   const EkfConfig& config() const noexcept;
 
  private:
