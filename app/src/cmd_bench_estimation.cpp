@@ -327,6 +327,7 @@ std::deque<est::VoIncrement> readVoIncrements(const std::string& path) {
     for (int i = 0; i < 36; ++i) vo.covariance(i / 6, i % 6) = x[7 + i];
     out.push_back(vo);
   }
+  if (out.empty()) throw CommandFailure("bench estimation: " + path + ": no VO increments");
   return out;
 }
 
@@ -590,15 +591,7 @@ void runBench(const BenchOptions& opt) {
     *trace << std::setprecision(9) << kTraceHeader;
   }
 
-  hal::sim::Simulator blind_sim(benchSim(base, opt, target_m, false));
-  const est::EstimationConfig estimation =
-      opt.pipeline_defaults ? base.estimation : matchedConfig(base.estimation, blind_sim);
-  const Eigen::Isometry3d T_start = blind_sim.T_world_robot(hal::Time{});
-  std::vector<Combination> blind;
-  blind.push_back(makeCombination("wheel", estimation, false, false, T_start, checkpoints.size()));
-  blind.push_back(makeCombination("wheel+imu", estimation, true, false, T_start, checkpoints.size()));
-  runPass(blind_sim, blind, checkpoints, target_m, trace.get(), nullptr);
-
+  // A bad record fails here, not after the first pass.
   VoSource vo;
   std::unique_ptr<std::ofstream> record;
   if (!opt.vo_record.empty()) {
@@ -611,6 +604,16 @@ void runBench(const BenchOptions& opt) {
     vo.replay = readVoIncrements(opt.vo_replay);
     vo.replaying = true;
   }
+
+  hal::sim::Simulator blind_sim(benchSim(base, opt, target_m, false));
+  const est::EstimationConfig estimation =
+      opt.pipeline_defaults ? base.estimation : matchedConfig(base.estimation, blind_sim);
+  const Eigen::Isometry3d T_start = blind_sim.T_world_robot(hal::Time{});
+  std::vector<Combination> blind;
+  blind.push_back(makeCombination("wheel", estimation, false, false, T_start, checkpoints.size()));
+  blind.push_back(makeCombination("wheel+imu", estimation, true, false, T_start, checkpoints.size()));
+  runPass(blind_sim, blind, checkpoints, target_m, trace.get(), nullptr);
+
   hal::sim::Simulator camera_sim(benchSim(base, opt, vo_target_m, !vo.replaying));
   vo.T_robot_camera = camera_sim.T_robot_camera();
   std::vector<Combination> seeing;
