@@ -10,6 +10,9 @@ DEMO_ARGS ?=
 CROSS_BUILD ?= build/cross-aarch64
 NATIVE_BUILD ?= build/$(PRESET)
 CROSS_TIMEOUT ?= 600
+# One test at a time: the device tests' millisecond windows (reorder, reopen)
+# missed under qemu with two at once on a loaded machine.
+CROSS_TEST_JOBS ?= 1
 
 .PHONY: deps build demo test asan format clean cross-deps cross-build cross-test
 
@@ -41,7 +44,7 @@ cross-build: cross-deps
 cross-test: cross-build
 	cmake --preset $(PRESET) -B $(NATIVE_BUILD)
 	cmake --build $(NATIVE_BUILD) -j $(JOBS) --target tunnelslam
-	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(JOBS) --timeout $(CROSS_TIMEOUT)
+	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(CROSS_TEST_JOBS) --timeout $(CROSS_TIMEOUT)
 	toolchains/compare-native-cross.sh $(NATIVE_BUILD)/app/tunnelslam $(CROSS_BUILD)/app/tunnelslam
 
 format:
