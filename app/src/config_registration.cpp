@@ -132,7 +132,10 @@ void describe(ConfigVisitor& v, r::FeatureConfig& c) {
   v.field("min_inlier_ratio", c.min_inlier_ratio, "inliers / correspondences below this: no reliable match",
           Range::between(0, 1));
   v.field("min_confidence", c.min_confidence,
-          "1 - runner-up inliers / inliers below this (ambiguous, aliased): no reliable match", Range::between(0, 1));
+          "1 - runner-up inliers / inliers below this (ambiguous, aliased): both refined by ICP", Range::between(0, 1));
+  v.field("ambiguity_fitness_margin", c.ambiguity_fitness_margin,
+          "an ambiguous match is kept when one refined fitness beats the other's by this; else no reliable match",
+          Range::between(0, 1));
   v.field("min_refined_fitness", c.min_refined_fitness, "ICP refinement fitness below this: no reliable match",
           Range::between(0, 1));
   v.field("reject_degenerate", c.reject_degenerate, "a degenerate ICP refinement: no reliable match");

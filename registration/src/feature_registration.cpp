@@ -173,10 +173,12 @@ void judge(FeatureMatch& match, const FeatureConfig& config) {
   else if (match.inlier_ratio < config.min_inlier_ratio)
     match.failure = "inlier ratio " + std::to_string(match.inlier_ratio) + " below min_inlier_ratio " +
                     std::to_string(config.min_inlier_ratio);
-  else if (match.confidence < config.min_confidence)
+  else if (match.confidence < config.min_confidence) {
+    match.ambiguous = true;
     match.failure = "ambiguous: a distinct hypothesis has " + std::to_string(match.runner_up_inliers) + " of " +
                     std::to_string(match.inliers) + " inliers (confidence " + std::to_string(match.confidence) +
                     " below min_confidence " + std::to_string(config.min_confidence) + ")";
+  }
   match.reliable = match.failure.empty();
 }
 
@@ -241,6 +243,7 @@ FeatureAlignment FeatureRegistration::alignFeatures(const PreparedCloud& source,
   out.coarse = matchFeatures(source_features, target_features, config_);
   RegistrationResult& refined = out.refined;
   refined.T_target_source = out.coarse.T_target_source;
+  if (out.coarse.ambiguous && config_.refine) return settleByRefinement(source, target, prior, std::move(out));
   if (!out.coarse.reliable) {
     refined.failure = "no reliable match: " + out.coarse.failure;
     return out;
@@ -253,6 +256,36 @@ FeatureAlignment FeatureRegistration::alignFeatures(const PreparedCloud& source,
     return out;
   }
   refined = icp_.align(source, target, out.coarse.T_target_source, prior);
+  checkRefined(refined);
+  return out;
+}
+
+FeatureAlignment FeatureRegistration::settleByRefinement(const PreparedCloud& source, const PreparedCloud& target,
+                                                         const std::optional<MotionPrior>& prior,
+                                                         FeatureAlignment out) const {
+  const RegistrationResult best = icp_.align(source, target, out.coarse.T_target_source, prior);
+  const RegistrationResult runner_up = icp_.align(source, target, out.coarse.T_runner_up, prior);
+  const double best_fitness = best.ok() ? best.fitness : 0.0;
+  const double runner_up_fitness = runner_up.ok() ? runner_up.fitness : 0.0;
+  const double margin = config_.ambiguity_fitness_margin;
+  // Both converged to one pose: the two hypotheses were one basin, not an ambiguity.
+  const bool one_pose =
+      best.ok() && runner_up.ok() && !distinct(best.T_target_source, runner_up.T_target_source, config_.ransac);
+  if (!one_pose && std::abs(best_fitness - runner_up_fitness) < margin) {
+    out.refined = best;
+    out.refined.failure = "no reliable match: " + out.coarse.failure + "; refined fitness " +
+                          std::to_string(best_fitness) + " against " + std::to_string(runner_up_fitness) +
+                          " (ambiguity_fitness_margin " + std::to_string(margin) + ")";
+    return out;
+  }
+  out.settled_by_refinement = true;
+  out.runner_up_chosen = !one_pose && runner_up_fitness > best_fitness;
+  out.refined = out.runner_up_chosen ? runner_up : best;
+  checkRefined(out.refined);
+  return out;
+}
+
+void FeatureRegistration::checkRefined(RegistrationResult& refined) const {
   if (!refined.ok())
     refined.failure = "no reliable match: the ICP refinement failed: " + refined.failure;
   else if (refined.fitness < config_.min_refined_fitness)
@@ -262,7 +295,6 @@ FeatureAlignment FeatureRegistration::alignFeatures(const PreparedCloud& source,
     refined.failure = "no reliable match: the refined match is degenerate (" +
                       std::to_string(refined.degenerate_directions.size()) +
                       " direction(s) the data do not constrain, so the feature fit is unchecked there)";
-  return out;
 }
 
 RegistrationResult FeatureRegistration::align(const PreparedCloud& source, const PreparedCloud& target,

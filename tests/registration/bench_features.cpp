@@ -92,6 +92,7 @@ struct Trial {
 
 struct Outcome {
   int trials = 0, successes = 0, rejected = 0;
+  std::vector<std::string> rejections;  // "trial i: why", when the method says why
   std::vector<double> global_ms;
   double refine_ms = 0.0;
 };
@@ -108,25 +109,36 @@ reg::PreparedCloud prepare(const reg::PointCloud& voxelised, const Eigen::Vector
   return reg::PreparedCloud::build(voxelised, normals);
 }
 
-// Our global stage; nullopt when it declares no reliable match.
-std::optional<Eigen::Isometry3d> ourGlobal(const Trial& t, const reg::FeatureConfig& config) {
+// A global stage's answer: the pose, or none with the reason when known.
+struct GlobalAnswer {
+  std::optional<Eigen::Isometry3d> T_target_source;
+  std::string failure;
+};
+
+// Ours as the pipeline runs it (FeatureRegistration::alignFeatures): its
+// time includes its own ICP refinement (the peers' does not), which also
+// settles an ambiguous coarse match; the common refinement after it starts
+// at its converged pose.
+GlobalAnswer ourGlobal(const Trial& t, const reg::FeatureConfig& config) {
   const auto source = prepare(t.source, t.viewpoint_source);
   const auto target = prepare(t.target, Eigen::Vector3f::Zero());
-  const auto match =
-      reg::matchFeatures(reg::computeFeatures(source, config), reg::computeFeatures(target, config), config);
-  if (!match.reliable) return std::nullopt;
-  return match.T_target_source;
+  const reg::FeatureRegistration registration(config, icpConfig());
+  const auto alignment = registration.alignFeatures(source, reg::computeFeatures(source, config), target,
+                                                    reg::computeFeatures(target, config));
+  if (!alignment.refined.ok()) return {std::nullopt, alignment.refined.failure};
+  return {alignment.refined.T_target_source, {}};
 }
 
-using GlobalMethod = std::function<std::optional<Eigen::Isometry3d>(const Trial&)>;
+using GlobalMethod = std::function<GlobalAnswer(const Trial&)>;
 
 void runMethod(const Trial& t, const GlobalMethod& method, const reg::PoseError& icp_error, Outcome& out) {
   ++out.trials;
   const double t0 = cpuMs();
-  const auto T_global = method(t);
+  const auto [T_global, failure] = method(t);
   out.global_ms.push_back(cpuMs() - t0);
   if (!T_global) {
     ++out.rejected;
+    if (!failure.empty()) out.rejections.push_back("trial " + std::to_string(out.trials - 1) + ": " + failure);
     return;
   }
   const double t1 = cpuMs();
@@ -158,13 +170,13 @@ void kittiStudy(const std::filesystem::path& data, int trials) {
     return ourGlobal(t, c);
   };
 #ifdef TSLAM_HAVE_PCL
-  methods["pcl"] = [](const Trial& t) -> std::optional<Eigen::Isometry3d> {
-    return pclGlobal({&t.source, &t.target, t.viewpoint_source, Eigen::Vector3f::Zero()}, peerParams());
+  methods["pcl"] = [](const Trial& t) -> GlobalAnswer {
+    return {pclGlobal({&t.source, &t.target, t.viewpoint_source, Eigen::Vector3f::Zero()}, peerParams()), {}};
   };
 #endif
 #ifdef TSLAM_HAVE_OPEN3D
-  methods["open3d"] = [](const Trial& t) -> std::optional<Eigen::Isometry3d> {
-    return open3dGlobal({&t.source, &t.target, t.viewpoint_source, Eigen::Vector3f::Zero()}, peerParams());
+  methods["open3d"] = [](const Trial& t) -> GlobalAnswer {
+    return {open3dGlobal({&t.source, &t.target, t.viewpoint_source, Eigen::Vector3f::Zero()}, peerParams()), {}};
   };
 #endif
   std::map<std::string, Outcome> outcomes;
@@ -211,6 +223,8 @@ void kittiStudy(const std::filesystem::path& data, int trials) {
                 100.0 * rate, o.rejected, mean, median(o.global_ms), o.refine_ms / std::max(1, o.trials - o.rejected),
                 ours_rate > 0 ? rate / ours_rate : 0.0, mean / ours_mean);
   }
+  for (const auto& [name, o] : outcomes)
+    for (const std::string& why : o.rejections) std::printf("%s rejected %s\n", name.c_str(), why.c_str());
 }
 
 // A VLP-16-like scan (16 beams -15..15 deg, 0.4 deg azimuth, 3 cm range

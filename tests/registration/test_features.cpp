@@ -254,6 +254,32 @@ TEST_CASE("feature registration recovers arbitrary rotations and large offsets i
   }
 }
 
+TEST_CASE("an ambiguous coarse match is settled by the dense refinement, or refused when that ties too") {
+  const Eigen::Isometry3d T_yard_target(Eigen::Translation3d(0.0, 0.0, 1.5));
+  const auto target = reg::PreparedCloud::build(yardCloud(1).transformed(T_yard_target.inverse()), sampling(), {});
+  const Eigen::Isometry3d P = farPose(-6.0, 5.0, 130.0);
+  const auto source = movedScan(yardCloud(2).transformed(T_yard_target.inverse()), P);
+  reg::FeatureConfig config;
+  config.min_confidence = 1.01;  // every coarse match is "ambiguous"
+  const auto settle = [&](const reg::FeatureConfig& c) {
+    return reg::FeatureRegistration(c).alignFeatures(source, reg::computeFeatures(source, c), target,
+                                                     reg::computeFeatures(target, c));
+  };
+  const auto settled = settle(config);
+  REQUIRE(settled.coarse.ambiguous);
+  INFO(settled.refined.failure);
+  REQUIRE(settled.refined.ok());
+  CHECK(settled.settled_by_refinement);
+  CHECK_FALSE(settled.runner_up_chosen);
+  requireClose(settled.refined.T_target_source, P, 0.05, 0.5);
+  config.ambiguity_fitness_margin = 2.0;  // no fitness difference can reach it
+  const auto refused = settle(config);
+  CHECK_FALSE(refused.refined.ok());
+  CHECK_FALSE(refused.settled_by_refinement);
+  CHECK_THAT(refused.refined.failure, Catch::Matchers::StartsWith("no reliable match: ambiguous"));
+  CHECK_THAT(refused.refined.failure, Catch::Matchers::Contains("refined fitness"));
+}
+
 TEST_CASE("a box room is too symmetric: no reliable match rather than a flipped one") {
   const Eigen::Isometry3d T_world_target(Eigen::Translation3d(0.0, 0.0, 1.2));
   const auto target = reg::PreparedCloud::build(roomCloud(T_world_target, 1), sampling(), {});

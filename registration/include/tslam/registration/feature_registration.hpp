@@ -22,7 +22,12 @@
 // inlier ratio, or an ambiguous best (a hypothesis far from the best,
 // e.g. one lattice period away, with nearly as many inliers: confidence =
 // 1 - runner_up_inliers / inliers), or an ICP refinement that fails,
-// overlaps too little or is degenerate.
+// overlaps too little or is degenerate. An ambiguous best is not given up
+// at once: both hypotheses are refined by ICP on the dense clouds; when both
+// converge to one pose they were one basin (on the KITTI pair a runner-up
+// 2 m / 10 deg off the best often is), otherwise the one whose refined
+// fitness beats the other's by a margin is kept (a few dozen key point
+// inliers tie where thousands of dense points do not).
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
@@ -62,6 +67,9 @@ struct FeatureConfig {
   int min_inliers = 10;
   double min_inlier_ratio = 0.02;  // inliers / correspondences
   double min_confidence = 0.3;     // 1 - runner_up / inliers
+  // Below min_confidence the dense refinement decides: the refined fitness
+  // of one hypothesis must exceed the other's by this much.
+  double ambiguity_fitness_margin = 0.05;
   // After the ICP refinement: at least this fraction of the source points
   // must have a correspondence.
   double min_refined_fitness = 0.3;
@@ -98,6 +106,7 @@ struct FeatureMatch {
   Eigen::Isometry3d T_runner_up = Eigen::Isometry3d::Identity();
   std::size_t runner_up_inliers = 0;
   double confidence = 0.0;  // 1 - runner_up_inliers / inliers, in [0, 1]
+  bool ambiguous = false;   // unreliable only because confidence < min_confidence
   double match_ms = 0.0;    // descriptor matching + robust estimation
 };
 
@@ -115,6 +124,11 @@ double guessDistanceSquared(const Eigen::Isometry3d& T_guess, const Eigen::Isome
 struct FeatureAlignment {
   FeatureMatch coarse;
   RegistrationResult refined;  // failure set ("no reliable match: ...") when not reliable
+  // The coarse match was ambiguous and the dense refinement chose
+  // T_target_source (true) or T_runner_up (false: the refined pose is the
+  // runner-up's).
+  bool settled_by_refinement = false;
+  bool runner_up_chosen = false;
 };
 
 class FeatureRegistration final : public Registration {
@@ -133,6 +147,12 @@ class FeatureRegistration final : public Registration {
   const FeatureConfig& config() const noexcept { return config_; }
 
  private:
+  // An ambiguous coarse match: both hypotheses refined, the clearly better kept.
+  FeatureAlignment settleByRefinement(const PreparedCloud& source, const PreparedCloud& target,
+                                      const std::optional<MotionPrior>& prior, FeatureAlignment out) const;
+  // Sets the failure of a refinement that failed, overlaps too little or is degenerate.
+  void checkRefined(RegistrationResult& refined) const;
+
   FeatureConfig config_;
   IcpRegistration icp_;
 };
