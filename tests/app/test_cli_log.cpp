@@ -245,9 +245,10 @@ TEST_CASE("sim --log and record write a field log; run --replay is bit-identical
   CHECK_THAT(replay1.out, Contains("survey replay:"));
   const auto replay2 = runTunnelslam(run + " --replay " + quoted(dir / "sim.mcap") + " --out " + quoted(dir / "r2"));
   REQUIRE(replay2.exit_code == 0);
-  REQUIRE(std::count(trajectory(dir / "live").begin(), trajectory(dir / "live").end(), '\n') >= 3);
+  const std::string live_trajectory = trajectory(dir / "live");
+  REQUIRE(std::count(live_trajectory.begin(), live_trajectory.end(), '\n') >= 3);
   CHECK(trajectory(dir / "r1") == trajectory(dir / "r2"));
-  CHECK(trajectory(dir / "r1") == trajectory(dir / "live"));
+  CHECK(trajectory(dir / "r1") == live_trajectory);
 }
 
 TEST_CASE("run records its streams when log.enabled, LIDAR as raw packets, and reports drops") {
