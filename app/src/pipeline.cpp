@@ -131,6 +131,12 @@ Pipeline::Pipeline(PipelineSetup setup)
 
 Pipeline::~Pipeline() = default;
 
+PipelineStats Pipeline::stats() const {
+  PipelineStats out = stats_;
+  if (fallback_) out.feature_fallback = fallback_->stats();
+  return out;
+}
+
 std::optional<Eigen::Isometry3d> Pipeline::ekfPoseWorld(hal::Time t) const {
   const auto pose = odometry_.poseAt(t);
   if (!pose) return std::nullopt;
@@ -263,7 +269,6 @@ std::optional<Pipeline::Match> Pipeline::matchFeatures(
   const auto prior = odometryPrior(match, T_target_source_guess, path_distance_m);
   const auto outcome =
       fallback_->align(source_id, source, target_id, target, T_target_source_guess, guess, prior, poor_guess);
-  stats_.feature_fallback = fallback_->stats();
   if (outcome.verdict != FallbackVerdict::accepted) return std::nullopt;
   match.result = outcome.result;
   match.from_features = true;

@@ -384,11 +384,7 @@ struct Ekf::Impl {
     const Vector6d twist = logSE3(m.T_from_to_robot) / dt;
     UpdateResult r = updateTwist(s, twist, Matrix6d(m.covariance / (dt * dt)), config.odometry.gate_chi2);
     if (!r.ok() || at_start == nullptr) return r;
-    Eigen::Isometry3d T_start = Eigen::Isometry3d::Identity(), T_now = Eigen::Isometry3d::Identity();
-    T_start.linear() = at_start->R;
-    T_start.translation() = at_start->p;
-    T_now.linear() = s.R;
-    T_now.translation() = s.p;
+    const Eigen::Isometry3d T_start = poseTwistOf(*at_start).T_odom_robot, T_now = poseTwistOf(s).T_odom_robot;
     // Both the residual and the increment's covariance are right perturbations of the pose now.
     const Vector6d residual = logSE3(T_now.inverse() * T_start * m.T_from_to_robot);
     Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();

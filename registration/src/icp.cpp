@@ -63,7 +63,8 @@ class Linearisation {
         source_(source),
         target_(target),
         max_sq_(static_cast<float>(config.max_correspondence_distance_m * config.max_correspondence_distance_m)),
-        min_cos_(config.max_normal_angle_deg >= 180.0 ? -2.0 : std::cos(config.max_normal_angle_deg * M_PI / 180.0)) {}
+        min_cos_(config.max_normal_angle_deg >= 180.0 ? -2.0 : std::cos(config.max_normal_angle_deg * M_PI / 180.0)),
+        needs_source_normal_(min_cos_ >= -1.0 || config.metric == IcpMetric::Symmetric) {}
 
   // Correspondences and normal equations at T_target_source, chunk by chunk,
   // reduced in chunk order.
@@ -85,25 +86,27 @@ class Linearisation {
     if (!target_.tree().nearestWithin(p_target.cast<float>(), max_sq_, nb)) return;
     const Eigen::Vector3d q = target_.positions()[nb.index].cast<double>();
     const Eigen::Vector3d n = target_.normals()[nb.index].cast<double>();
-    if (!compatible(T, i, nb.index, n)) return;
+    // The source normal, in the target frame too, read and turned once (zero when unused).
+    Eigen::Vector3d n_source = Eigen::Vector3d::Zero(), n_source_target = Eigen::Vector3d::Zero();
+    if (needs_source_normal_) {
+      n_source = source_.normals()[i].cast<double>();
+      n_source_target = T.linear() * n_source;
+    }
+    if (!compatible(nb.index, n, n_source_target)) return;
     switch (c_.metric) {
       case IcpMetric::PointToPlane: addPlaneResidual(T, p, p_target, q, n, acc); return;
-      case IcpMetric::Symmetric:
-        addSymmetricResidual(T, p, source_.normals()[i].cast<double>(), p_target, q, n, acc);
-        return;
+      case IcpMetric::Symmetric: addSymmetricResidual(T, p, n_source, n_source_target, p_target, q, n, acc); return;
       case IcpMetric::PointToPoint: addPointResidual(T, p, p_target, q, acc); return;
     }
   }
 
-  bool compatible(const Eigen::Isometry3d& T, std::size_t i, std::size_t j, const Eigen::Vector3d& n_target) const {
+  bool compatible(std::size_t j, const Eigen::Vector3d& n_target, const Eigen::Vector3d& n_source_target) const {
     const bool plane_metric = c_.metric != IcpMetric::PointToPoint;
     if (plane_metric && (n_target.squaredNorm() == 0.0 || target_.planarity()[j] < c_.min_target_planarity))
       return false;
-    const bool needs_source_normal = min_cos_ >= -1.0 || c_.metric == IcpMetric::Symmetric;
-    if (!needs_source_normal) return true;
-    const Eigen::Vector3d n_source = source_.normals()[i].cast<double>();
-    if (n_source.squaredNorm() == 0.0 || n_target.squaredNorm() == 0.0) return false;
-    return (T.linear() * n_source).dot(n_target) >= min_cos_;
+    if (!needs_source_normal_) return true;
+    if (n_source_target.squaredNorm() == 0.0 || n_target.squaredNorm() == 0.0) return false;
+    return n_source_target.dot(n_target) >= min_cos_;
   }
 
   void addPlaneResidual(const Eigen::Isometry3d& T, const Eigen::Vector3d& p, const Eigen::Vector3d& p_target,
@@ -123,11 +126,11 @@ class Linearisation {
   // Both normals face their own sensor; a pair facing apart (the two sides
   // of a thin wall) is measured along the target's side.
   void addSymmetricResidual(const Eigen::Isometry3d& T, const Eigen::Vector3d& p, Eigen::Vector3d n_p,
-                            const Eigen::Vector3d& p_target, const Eigen::Vector3d& q, const Eigen::Vector3d& n_q,
-                            Accumulator& acc) const {
-    if ((T.linear() * n_p).dot(n_q) < 0.0) n_p = -n_p;
+                            Eigen::Vector3d Rn_p, const Eigen::Vector3d& p_target, const Eigen::Vector3d& q,
+                            const Eigen::Vector3d& n_q, Accumulator& acc) const {
+    if (Rn_p.dot(n_q) < 0.0) n_p = -n_p, Rn_p = -Rn_p;
     const Eigen::Vector3d d = p_target - q;
-    const Eigen::Vector3d n_mean = 0.5 * (T.linear() * n_p + n_q);
+    const Eigen::Vector3d n_mean = 0.5 * (Rn_p + n_q);
     const double r = n_mean.dot(d);
     const double w = kernelWeight(c_, r);
     const Eigen::Vector3d m = T.linear().transpose() * n_mean;
@@ -158,6 +161,7 @@ class Linearisation {
   const PreparedCloud& target_;
   float max_sq_;
   double min_cos_;
+  bool needs_source_normal_;  // the normal-angle check or the symmetric metric
 };
 
 // The data Hessian normalised by the inlier count, in scaled coordinates

@@ -89,7 +89,7 @@ class Pipeline {
   const graph::PoseGraph& graph() const noexcept { return graph_; }
   const std::vector<KeyframeRecord>& keyframes() const noexcept { return keyframes_; }
   const std::vector<hal::RadiationReading>& radiation() const noexcept { return radiation_; }
-  const PipelineStats& stats() const noexcept { return stats_; }
+  PipelineStats stats() const;  // the feature fallback's counts read from it
   const DoorStats& doorStats() const noexcept { return doors_.stats(); }
   const StageTiming& timing() const noexcept { return timing_; }
   const estimation::Odometry& odometry() const noexcept { return odometry_; }

@@ -124,10 +124,9 @@ double guessDistanceSquared(const Eigen::Isometry3d& T_guess, const Eigen::Isome
 struct FeatureAlignment {
   FeatureMatch coarse;
   RegistrationResult refined;  // failure set ("no reliable match: ...") when not reliable
-  // The coarse match was ambiguous and the dense refinement chose
-  // T_target_source (true) or T_runner_up (false: the refined pose is the
-  // runner-up's).
+  // The coarse match was ambiguous and the dense refinement settled it...
   bool settled_by_refinement = false;
+  // ...in favour of T_runner_up (the refined pose is then the runner-up's).
   bool runner_up_chosen = false;
 };
 
