@@ -9,7 +9,7 @@ DEMO_ARGS ?=
 # native/cross comparison (docs/deployment.md); not part of `make test`.
 CROSS_BUILD ?= build/cross-aarch64
 NATIVE_BUILD ?= build/$(PRESET)
-CROSS_TIMEOUT ?= 600
+CROSS_TIMEOUT ?= 1800
 # One test at a time: the device tests' millisecond windows (reorder, reopen)
 # missed under qemu with two at once on a loaded machine.
 CROSS_TEST_JOBS ?= 1

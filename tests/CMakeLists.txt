@@ -13,6 +13,14 @@ target_compile_definitions(tslam_test_support PRIVATE
   TSLAM_TUNNELSLAM_EXE="$<TARGET_FILE:tunnelslam>"
   TSLAM_TEST_EMULATOR="${tslam_support_emulator}")
 
+# Under qemu-aarch64 the same test runs 5-20x slower (the VO test took
+# over 300 s): the per-test limit, which overrides ctest --timeout, grows.
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  set(tslam_test_timeout_s 1800)
+else()
+  set(tslam_test_timeout_s 300)
+endif()
+
 # tslam_add_test_suite(<name> SOURCES ... DEPENDS ...)
 function(tslam_add_test_suite name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS" ${ARGN})
@@ -21,7 +29,7 @@ function(tslam_add_test_suite name)
   tslam_set_warnings(${name})
   catch_discover_tests(${name}
     TEST_PREFIX "${name}: "
-    PROPERTIES SKIP_REGULAR_EXPRESSION "TSLAM-SKIP:" TIMEOUT 300)
+    PROPERTIES SKIP_REGULAR_EXPRESSION "TSLAM-SKIP:" TIMEOUT ${tslam_test_timeout_s})
 endfunction()
 
 # tslam_add_benchmark(<name> SOURCES ... DEPENDS ...): a Google Benchmark
