@@ -291,6 +291,36 @@ TEST_CASE("self-test: a device that disconnects after its first data fails") {
   CHECK_THAT(report.firstFailure()->detail, Catch::Contains("CAN bus-off"));
 }
 
+TEST_CASE("self-test: the camera and the radiation probe fail with their own codes (7, 8)") {
+  // The stream names are the ones hal/src/devices/backends.cpp gives them.
+  tslam::test::TempDir dir;
+  Config config = configIn(dir);
+  config.service.device_timeout_s = 0.3;
+  auto camera = std::make_unique<hal::ScriptedDevice<hal::RgbdFrame>>("realsense", 1s);
+  camera->failOpenWith("no RealSense on the USB bus");
+  auto probe = std::make_unique<hal::ScriptedDevice<hal::RadiationReading>>("probe", 1s);
+  probe->silence(10s);
+  std::vector<std::unique_ptr<hal::devices::DeviceStream>> streams;
+  streams.push_back(hal::devices::asStream<hal::RgbdFrame>("camera", std::move(camera)));
+  streams.push_back(hal::devices::asStream<hal::RadiationReading>("radiation", std::move(probe)));
+  hal::devices::DeviceSourceConfig source_config;
+  source_config.reopen_interval = 20ms;
+  source_config.read_timeout = 10ms;
+  hal::devices::DeviceSource source(std::move(streams), source_config);
+  const SelfTestReport report = runSelfTest(config, &source);
+  INFO(formatSelfTest(report));
+  const CheckResult& camera_check = checkNamed(report.checks, "camera");
+  CHECK_FALSE(camera_check.ok);
+  CHECK(camera_check.blink_code == 7);
+  CHECK_THAT(camera_check.detail, Catch::Contains("no RealSense on the USB bus"));
+  const CheckResult& probe_check = checkNamed(report.checks, "radiation");
+  CHECK_FALSE(probe_check.ok);
+  CHECK(probe_check.blink_code == 8);
+  CHECK_THAT(probe_check.detail, Catch::Contains("no data within 300 ms"));
+  REQUIRE(report.firstFailure());
+  CHECK(report.firstFailure()->blink_code == 7);  // the first failing check in stream order
+}
+
 TEST_CASE("self-test: config, disk and clock checks fail with their codes") {
   tslam::test::TempDir dir;
   Config config = configIn(dir);
