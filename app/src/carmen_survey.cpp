@@ -43,20 +43,45 @@ Eigen::Isometry3d odometryAt(const hal::carmen::LogContents& log, const hal::car
                            fraction);
 }
 
-// The scans the pipeline saw (the source's laser, in stamp order).
-std::vector<OdometryScan> scansOf(const hal::carmen::LogContents& log, const hal::carmen::CarmenSourceConfig& config) {
+// The scans the pipeline saw (the source's laser, in replay-stamp order) and
+// each one's stamp as logged, which the output trajectory is written at.
+struct ReplayedScans {
   std::vector<OdometryScan> scans;
-  for (const auto& record : log.lasers) {
-    if (record.slot != config.laser) continue;
-    scans.push_back({hal::carmen::toLidarScan(record, config), odometryAt(log, record)});
-  }
-  std::stable_sort(scans.begin(), scans.end(),
-                   [](const OdometryScan& a, const OdometryScan& b) { return a.scan.stamp < b.scan.stamp; });
+  std::vector<hal::Time> logged_stamps;
+};
+
+ReplayedScans scansOf(const hal::carmen::LogContents& log, const hal::carmen::CarmenSourceConfig& config) {
+  std::vector<const hal::carmen::LaserRecord*> records;
+  for (const auto& record : log.lasers)
+    if (record.slot == config.laser) records.push_back(&record);
+  std::stable_sort(records.begin(), records.end(), [](const auto* a, const auto* b) { return a->stamp < b->stamp; });
   // Equal stamps: the source serves both, the pipeline makes at most one a keyframe; keep the first.
-  scans.erase(std::unique(scans.begin(), scans.end(),
-                          [](const OdometryScan& a, const OdometryScan& b) { return a.scan.stamp == b.scan.stamp; }),
-              scans.end());
-  return scans;
+  records.erase(
+      std::unique(records.begin(), records.end(), [](const auto* a, const auto* b) { return a->stamp == b->stamp; }),
+      records.end());
+  ReplayedScans out;
+  for (const auto* record : records) {
+    out.scans.push_back({hal::carmen::toLidarScan(*record, config), odometryAt(log, *record)});
+    out.logged_stamps.push_back(record->logged_stamp);
+  }
+  return out;
+}
+
+// Every scan's pose at its logged stamp (what relation files refer to), in
+// stamp order; a scan logged at the same stamp as an earlier one has no pose
+// of its own there and is left out (counted).
+eval::Trajectory atLoggedStamps(const std::vector<PlacedScan>& placed, const std::vector<hal::Time>& logged_stamps,
+                                std::size_t* duplicates) {
+  eval::Trajectory trajectory;
+  for (std::size_t i = 0; i < placed.size(); ++i) trajectory.push_back({logged_stamps[i], placed[i].T_world_robot});
+  std::stable_sort(trajectory.begin(), trajectory.end(),
+                   [](const eval::StampedPose& a, const eval::StampedPose& b) { return a.stamp < b.stamp; });
+  const auto end =
+      std::unique(trajectory.begin(), trajectory.end(),
+                  [](const eval::StampedPose& a, const eval::StampedPose& b) { return a.stamp == b.stamp; });
+  *duplicates = static_cast<std::size_t>(trajectory.end() - end);
+  trajectory.erase(end, trajectory.end());
+  return trajectory;
 }
 
 ScanPlacementConfig placementConfig(const Config& config, const Eigen::Isometry3d& T_robot_laser) {
@@ -80,7 +105,7 @@ void writeMap(const std::filesystem::path& path, const std::vector<OdometryScan>
 }
 
 void writeCarmenReport(const std::filesystem::path& path, const hal::carmen::CarmenSource& source,
-                       const ScanPlacementStats& placed) {
+                       const CarmenOutputs& outputs) {
   const auto& log = source.log();
   nlohmann::json j;
   j["log"] = log.path.string();
@@ -90,6 +115,11 @@ void writeCarmenReport(const std::filesystem::path& path, const hal::carmen::Car
   j["odometry_from_laser_lines"] = source.odometryFromLaserLines();
   j["extrinsic_mismatches"] = source.extrinsicMismatches();
   j["reordered_lines"] = source.reorderedLines();
+  const auto& retimed = source.retiming();
+  j["retiming"] = {{"window_lines", retimed.window_lines},
+                   {"lines", retimed.lines},
+                   {"shifted_over_50ms", retimed.shifted_over_50ms},
+                   {"max_shift_s", retimed.max_shift_s}};
   j["truncated"] = log.truncated;
   j["bad_lines"] = nlohmann::json::array();
   for (const auto& bad : log.bad_lines) j["bad_lines"].push_back({{"line", bad.line}, {"reason", bad.reason}});
@@ -97,10 +127,12 @@ void writeCarmenReport(const std::filesystem::path& path, const hal::carmen::Car
   j["T_robot_laser"] = {{"x", T.translation().x()},
                         {"y", T.translation().y()},
                         {"yaw_deg", std::atan2(T.linear()(1, 0), T.linear()(0, 0)) * kRadToDeg}};
+  const ScanPlacementStats& placed = outputs.scans;
   j["scan_poses"] = {{"keyframes", placed.keyframes},
                      {"matched", placed.matched},
                      {"odometry", placed.odometry},
-                     {"outside_keyframes", placed.outside}};
+                     {"outside_keyframes", placed.outside},
+                     {"same_logged_stamp", outputs.scans_at_duplicate_stamp}};
   std::ofstream out(path);
   out << std::setw(2) << j << "\n";
   if (!out) throw std::runtime_error("cannot write " + path.string());
@@ -124,7 +156,8 @@ void requireReplayable(const hal::carmen::CarmenSource& source) {
 Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   auto& p = config.pipeline;
   p.cloud_source = "lidar";
-  p.deskew = false;  // CARMEN scans carry no per-point times
+  p.motion = "odometry";  // no IMU: the filter would only lag the base's own poses
+  p.deskew = false;       // CARMEN scans carry no per-point times
   p.lidar_extrinsic = toExtrinsic(T_robot_laser);
   p.accumulate_scans = 1;  // a 2D scan is dense along its line: one scan per keyframe
   p.keyframes = {0.5, 10.0, 0.0};
@@ -168,12 +201,13 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
 }
 
 SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options,
-                              CarmenOutputs* outputs) {
+                              const CarmenReplayOptions& replay, CarmenOutputs* outputs) {
   // The odometry embedded in the scan lines is the robot's pose at the scan's
   // own time; ODOM lines are a separate stream whose stamps come from another
   // process. The scan lines' odometry is used whenever they carry it.
   hal::carmen::LogContents contents = hal::carmen::readLog(log);
   hal::carmen::CarmenSourceConfig source_config;
+  source_config.retime_window_lines = replay.retime_window_lines;
   const bool lines_have_odometry =
       std::any_of(contents.lasers.begin(), contents.lasers.end(),
                   [&](const hal::carmen::LaserRecord& r) { return r.slot == source_config.laser && r.odom_robot; });
@@ -194,26 +228,26 @@ SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path&
   out.map_image = options.out_dir / "map.png";
   out.odometry_map_image = options.out_dir / "map_odometry.png";
   const eval::Trajectory keyframes = eval::readTumTrajectory(out.trajectory);
-  const std::vector<OdometryScan> scans = scansOf(source.log(), source_config);
+  const ReplayedScans replayed = scansOf(source.log(), source_config);
+  const std::vector<OdometryScan>& scans = replayed.scans;
   if (!keyframes.empty()) {
     eval::writeTumTrajectory(out.keyframe_trajectory, keyframes);
     const auto placed = placeScans(scans, keyframes, placementConfig(planar, source.T_robot_laser()), &out.scans);
-    eval::Trajectory dense;
     std::vector<Eigen::Isometry3d> T_world_robot, T_world_robot_odometry;
     // Raw odometry drawn from the first keyframe on, for comparison.
     std::size_t first = 0;
     while (placed[first].placement != ScanPlacement::keyframe) ++first;
     const Eigen::Isometry3d T_world_odom = placed[first].T_world_robot * scans[first].T_odom_robot.inverse();
     for (std::size_t i = 0; i < placed.size(); ++i) {
-      dense.push_back({placed[i].stamp, placed[i].T_world_robot});
       T_world_robot.push_back(placed[i].T_world_robot);
       T_world_robot_odometry.push_back(T_world_odom * scans[i].T_odom_robot);
     }
-    eval::writeTumTrajectory(out.trajectory, dense);
+    eval::writeTumTrajectory(out.trajectory,
+                             atLoggedStamps(placed, replayed.logged_stamps, &out.scans_at_duplicate_stamp));
     writeMap(out.map_image, scans, T_world_robot, source.T_robot_laser());
     writeMap(out.odometry_map_image, scans, T_world_robot_odometry, source.T_robot_laser());
   }
-  writeCarmenReport(options.out_dir / "carmen.json", source, out.scans);
+  writeCarmenReport(options.out_dir / "carmen.json", source, out);
   if (outputs) *outputs = out;
   return summary;
 }

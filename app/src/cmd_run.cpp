@@ -43,6 +43,7 @@ struct RunArgs {
   std::string world;
   std::string replay;
   std::string carmen;
+  CarmenReplayOptions carmen_replay;
   double duration_s = -1;
   bool quiet = false;
   bool no_export = false;
@@ -107,7 +108,7 @@ SurveySummary runConfiguredSurvey(const Config& config, const RunArgs& args, hal
   if (!args.replay.empty()) return runReplaySurvey(config, args.replay, options);
   if (!args.carmen.empty()) {
     try {
-      return runCarmenSurvey(config, args.carmen, options);
+      return runCarmenSurvey(config, args.carmen, options, args.carmen_replay);
     } catch (const hal::carmen::CarmenLogError& e) {
       throw CommandFailure(std::string("CARMEN log: ") + e.what());
     }
@@ -199,6 +200,12 @@ void addRunCommand(CLI::App& app) {
       ->type_name("LOG")
       ->check(CLI::ExistingFile)
       ->excludes("--replay");
+  cmd->add_option("--carmen-retime", args->carmen_replay.retime_window_lines,
+                  "CARMEN: replay stamps are the mean of the logged stamps of this many lines on either side, "
+                  "in file order (bursty loggers); 0 replays at the logged stamps")
+      ->type_name("LINES")
+      ->capture_default_str()
+      ->needs("--carmen");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
   cmd->add_flag("--no-export", args->no_export,
                 "skip `tunnelslam export` (radiation map, plots, report.html) at the end");

@@ -91,6 +91,8 @@ void describe(ConfigVisitor& v, FeatureFallbackConfig& c) {
 
 void describe(ConfigVisitor& v, PipelineConfig& c) {
   v.choice("cloud_source", c.cloud_source, {"lidar", "camera"}, "which sensor's clouds are matched");
+  v.choice("motion", c.motion, {"ekf", "odometry"},
+           "keyframe increments, deskew and the SMS guess from the EKF's twist or the odometry poses as they are");
   v.field("deskew", c.deskew, "undo the robot's motion during a LIDAR sweep with the EKF poses");
   v.section("lidar_extrinsic", "T_robot_lidar, the calibrated LIDAR mounting", [&] { describe(v, c.lidar_extrinsic); });
   v.section("camera_extrinsic", "T_robot_camera, the calibrated camera mounting (optical frame)",

@@ -17,6 +17,11 @@ Eigen::Isometry3d ContinuousOdometry::advance(const Sample& from, const Eigen::V
   return from.T_odom_robot * estimation::expSE3(xi);
 }
 
+void ContinuousOdometry::append(const Sample& sample) {
+  path_.push_back(sample);
+  while (hal::toSeconds(path_.back().stamp - path_.front().stamp) > window_s_) path_.pop_front();
+}
+
 void ContinuousOdometry::add(const estimation::PoseTwist& posterior) {
   if (!path_.empty() && posterior.stamp <= path_.back().stamp) return;
   Sample next{posterior.stamp, posterior.T_odom_robot, posterior.v_robot, posterior.w_robot};
@@ -26,8 +31,20 @@ void ContinuousOdometry::add(const estimation::PoseTwist& posterior) {
     next.T_odom_robot = advance(last, 0.5 * (last.v_robot + posterior.v_robot),
                                 0.5 * (last.w_robot + posterior.w_robot), hal::toSeconds(posterior.stamp - last.stamp));
   }
-  path_.push_back(next);
-  while (hal::toSeconds(path_.back().stamp - path_.front().stamp) > window_s_) path_.pop_front();
+  append(next);
+}
+
+void ContinuousOdometry::addPose(hal::Time stamp, const Eigen::Isometry3d& T_odom_robot) {
+  if (!path_.empty() && stamp <= path_.back().stamp) return;
+  Sample next{stamp, T_odom_robot, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  if (!path_.empty()) {
+    const Sample& last = path_.back();
+    const estimation::Vector6d twist =
+        estimation::logSE3(last.T_odom_robot.inverse() * T_odom_robot) / hal::toSeconds(stamp - last.stamp);
+    next.v_robot = twist.head<3>();
+    next.w_robot = twist.tail<3>();
+  }
+  append(next);
 }
 
 std::optional<Eigen::Isometry3d> ContinuousOdometry::poseAt(hal::Time t) const {
@@ -41,9 +58,9 @@ std::optional<Eigen::Isometry3d> ContinuousOdometry::poseAt(hal::Time t) const {
   const auto later =
       std::upper_bound(path_.begin(), path_.end(), t, [](hal::Time x, const Sample& s) { return x < s.stamp; });
   const Sample& before = *std::prev(later);
-  // Within one IMU interval the twist is the before-sample's and the after-sample's mean, as in add().
-  return advance(before, 0.5 * (before.v_robot + later->v_robot), 0.5 * (before.w_robot + later->w_robot),
-                 hal::toSeconds(t - before.stamp));
+  const double fraction = hal::toSeconds(t - before.stamp) / hal::toSeconds(later->stamp - before.stamp);
+  const estimation::Vector6d step = estimation::logSE3(before.T_odom_robot.inverse() * later->T_odom_robot);
+  return before.T_odom_robot * estimation::expSE3(fraction * step);
 }
 
 }  // namespace tslam::app

@@ -117,6 +117,7 @@ Pipeline::Pipeline(PipelineSetup setup)
       T_robot_lidar_(toIsometry(setup_.pipeline.lidar_extrinsic)),
       T_robot_camera_(toIsometry(setup_.pipeline.camera_extrinsic)),
       odometry_(setup_.estimation),
+      motion_from_odometry_(setup_.pipeline.motion == "odometry"),
       registration_(registration::makeRegistration(setup_.registration)),
       sampling_(samplingFor(setup_)),
       normals_(normalsFacing(setup_.registration.normals,
@@ -154,7 +155,12 @@ void Pipeline::process(const hal::SensorMessage& message) {
     {
       StopWatch watch(timing_.ekf_ms);
       const bool used = odometry_.process(message).used;
-      if (const auto latest = odometry_.ekf().latestPoseTwist(); used && latest) motion_.add(*latest);
+      const auto* odometry_pose = std::get_if<hal::OdometryPose>(&message);
+      if (motion_from_odometry_) {
+        if (odometry_pose) motion_.addPose(odometry_pose->stamp, odometry_pose->T_odom_robot);
+      } else if (const auto latest = odometry_.ekf().latestPoseTwist(); used && latest) {
+        motion_.add(*latest);
+      }
     }
     if (const auto* frame = std::get_if<hal::RgbdFrame>(&message); frame && !lidar_source)
       pending_.push_back(Cloud{frame->stamp, frame->stamp, std::nullopt, *frame});

@@ -111,6 +111,30 @@ TEST_CASE("the continuous odometry follows the twist, not the posterior's jumps"
   CHECK_FALSE(motion.poseAt(hal::timeFromSeconds(4.2)));
 }
 
+TEST_CASE("the continuous odometry on odometry poses passes through each one and turns along the geodesic between") {
+  // A base that spins 0.8 rad in 0.2 s while creeping 5 cm, then drives 1 m straight.
+  ContinuousOdometry motion;
+  Eigen::Isometry3d a = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d b(Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitZ()));
+  b.translation() = Eigen::Vector3d(0.05, 0, 0);
+  const Eigen::Isometry3d c = b * Eigen::Translation3d(1, 0, 0);
+  motion.addPose(hal::timeFromSeconds(10.0), a);
+  motion.addPose(hal::timeFromSeconds(10.2), b);
+  motion.addPose(hal::timeFromSeconds(10.2), c);  // same stamp: ignored
+  motion.addPose(hal::timeFromSeconds(11.2), c);
+  CHECK((motion.poseAt(hal::timeFromSeconds(10.2))->matrix() - b.matrix()).norm() < 1e-9);
+  CHECK((motion.poseAt(hal::timeFromSeconds(11.2))->matrix() - c.matrix()).norm() < 1e-9);
+  // Halfway through the spin: half the turn.
+  const auto mid = motion.poseAt(hal::timeFromSeconds(10.1));
+  REQUIRE(mid);
+  CHECK(Eigen::AngleAxisd(mid->linear()).angle() == Approx(0.4).margin(1e-9));
+  // Past the newest: the last interval's twist (1 m/s ahead), briefly.
+  const auto ahead = motion.poseAt(hal::timeFromSeconds(11.25));
+  REQUIRE(ahead);
+  CHECK((c.inverse() * *ahead).translation().x() == Approx(0.05).margin(1e-9));
+  CHECK_FALSE(motion.poseAt(hal::timeFromSeconds(11.5)));
+}
+
 TEST_CASE("the continuous odometry keeps only its window") {
   ContinuousOdometry motion(1.0);
   for (int i = 0; i <= 300; ++i) motion.add(posterior(i * 0.01, Eigen::Isometry3d::Identity(), 1.0, 0.0));

@@ -86,7 +86,7 @@ inline std::vector<Pose2d> loopTrajectory() {
 
 struct PlanarLog {
   std::string text;              // the CARMEN log
-  std::vector<Pose2d> truth;     // the robot at every FLASER line's stamp
+  std::vector<Pose2d> truth;     // the robot at every FLASER line, t = its logged stamp
   std::vector<Pose2d> odometry;  // the odometry there
   double t0 = 1000.0;            // log stamp of trajectory time 0
 };
@@ -97,7 +97,27 @@ inline std::string number(double v) {
   return buffer;
 }
 
-inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1) {
+// The stamp a logger writes for a line at trajectory time t: t itself, or
+// with burst_s > 0 the end of t's burst window plus 0.1 ms per line already
+// written in it (a logger that buffers, as intel's does).
+class LoggerClock {
+ public:
+  explicit LoggerClock(double burst_s) : burst_s_(burst_s) {}
+  double stamp(double t) {
+    if (burst_s_ <= 0) return t;
+    const double window_end = (std::floor(t / burst_s_) + 1) * burst_s_;
+    lines_in_window_ = window_end == window_end_ ? lines_in_window_ + 1 : 0;
+    window_end_ = window_end;
+    return window_end + 1e-4 * lines_in_window_;
+  }
+
+ private:
+  double burst_s_;
+  double window_end_ = -1;
+  int lines_in_window_ = 0;
+};
+
+inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1, double burst_s = 0.0) {
   const auto walls = corridorLoop();
   const auto path = loopTrajectory();
   std::mt19937 rng(seed);
@@ -105,6 +125,7 @@ inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1
   PlanarLog log;
   log.text = "# simulated corridor loop\nPARAM robot_frontlaser_offset " + number(laser_offset_m) + " nohost 0\n";
   Pose2d odom;  // starts where the log's odometry frame says: its own origin
+  LoggerClock clock(burst_s);
   for (std::size_t i = 0; i < path.size(); ++i) {
     if (i > 0) {  // odometry: 2 % long, 1.5 deg/m yaw drift, small noise
       const Pose2d& a = path[i - 1];
@@ -119,11 +140,14 @@ inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1
       odom.theta += dtheta;
     }
     odom.t = path[i].t;
-    const std::string stamp = number(log.t0 + path[i].t);
-    if (i % 10 == 0)
+    const bool odometry_line = i % 10 == 0, laser_line = i % 20 == 5;
+    if (!odometry_line && !laser_line) continue;
+    const double logged = clock.stamp(log.t0 + path[i].t);
+    const std::string stamp = number(logged);
+    if (odometry_line)
       log.text += "ODOM " + number(odom.x) + " " + number(odom.y) + " " + number(odom.theta) + " 0.5 0 0 " + stamp +
                   " nohost " + stamp + "\n";
-    if (i % 20 == 5) {
+    if (laser_line) {
       const Pose2d& p = path[i];
       const Eigen::Vector2d laser(p.x + laser_offset_m * std::cos(p.theta), p.y + laser_offset_m * std::sin(p.theta));
       std::string line = "FLASER 181";
@@ -139,7 +163,7 @@ inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1
       log.text += line;
       log.truth.push_back(p);
       log.odometry.push_back(odom);
-      log.truth.back().t = log.odometry.back().t = log.t0 + p.t;
+      log.truth.back().t = log.odometry.back().t = logged;
     }
   }
   return log;

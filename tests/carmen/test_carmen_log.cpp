@@ -260,3 +260,60 @@ TEST_CASE("readLog on a missing file or a folder throws naming the path") {
   CHECK_THROWS_WITH(readLog(dir / "nope.clf"), Contains("nope.clf: cannot open"));
   CHECK_THROWS_WITH(readLog(dir.path()), Contains("is a directory"));
 }
+
+namespace {
+
+// ODOM lines driving 0.1 m per line along x, one every 0.1 s; the logger
+// stamps them in bursts of `burst` lines, all at the burst's last line's time
+// (plus 0.1 ms each), as intel's logger does; burst 1 is a steady log.
+std::string odometryLog(int lines, int burst) {
+  std::string text;
+  char line[160];
+  for (int i = 0; i < lines; ++i) {
+    const int last_of_burst = (i / burst + 1) * burst - 1;
+    const double logged = 100.0 + 0.1 * last_of_burst + 1e-4 * (i % burst);
+    std::snprintf(line, sizeof line, "ODOM %.3f 0 0 1 0 0 %.6f nohost %.6f\n", 0.1 * i, logged, logged);
+    text += line;
+  }
+  return text;
+}
+
+}  // namespace
+
+TEST_CASE("retimeInFileOrder spreads a bursty log's stamps evenly in file order and keeps the logged ones") {
+  LogContents log = parseLogText(odometryLog(100, 10), "bursty.clf");
+  REQUIRE(log.odometry.size() == 100);
+  const RetimeStats stats = retimeInFileOrder(log, 10);
+  CHECK(stats.window_lines == 10);
+  CHECK(stats.lines == 100);
+  CHECK(stats.shifted_over_50ms > 50);
+  CHECK(stats.max_shift_s < 1.0);
+  double smallest_step = 1e9, largest_step = 0;
+  for (std::size_t i = 0; i < log.odometry.size(); ++i) {
+    const auto& r = log.odometry[i];
+    CHECK(toSeconds(r.logged_stamp) == Approx(100.0 + 0.1 * (static_cast<double>(i / 10) * 10 + 9) + 1e-4 * (i % 10)));
+    if (i == 0) continue;
+    const double step = toSeconds(r.stamp - log.odometry[i - 1].stamp);
+    CHECK(step > 0.0);
+    if (i > 10 && i < 90) {  // away from the ends, where the window is cut short
+      smallest_step = std::min(smallest_step, step);
+      largest_step = std::max(largest_step, step);
+    }
+  }
+  // Logged: 0.1 ms within a burst, 0.9991 s between bursts; re-estimated: 0.1 s on average.
+  CHECK(smallest_step > 0.04);
+  CHECK(largest_step < 0.16);
+}
+
+TEST_CASE("retimeInFileOrder leaves a steadily stamped log as it is; window 0 changes nothing") {
+  LogContents steady = parseLogText(odometryLog(60, 1), "steady.clf");
+  const RetimeStats stats = retimeInFileOrder(steady, 25);
+  CHECK(stats.shifted_over_50ms == 0);
+  CHECK(stats.max_shift_s < 1e-6);
+  for (const auto& r : steady.odometry) CHECK(std::abs(toSeconds(r.stamp - r.logged_stamp)) < 1e-6);
+
+  LogContents bursty = parseLogText(odometryLog(30, 10), "bursty.clf");
+  const RetimeStats none = retimeInFileOrder(bursty, 0);
+  CHECK(none.lines == 0);
+  for (const auto& r : bursty.odometry) CHECK(r.stamp == r.logged_stamp);
+}

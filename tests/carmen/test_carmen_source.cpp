@@ -61,12 +61,15 @@ TEST_CASE("a real intel FLASER line becomes a scan whose points lie on the measu
   for (const auto& p : scan.points) CHECK(std::isfinite(p.x));
 }
 
-TEST_CASE("CarmenSource merges odometry and scans in stamp order, odometry first at equal stamps") {
+TEST_CASE(
+    "CarmenSource at the logged stamps merges odometry and scans in stamp order, odometry first at equal stamps") {
   // The real intel lines are written ODOM(.337284) FLASER(.337530) ODOM(.337916);
   // here the second ODOM comes first in the file.
   const std::string text = std::string(lines::kIntelOdom2) + "\n" + lines::kIntelFlaser + "\n" + lines::kIntelOdom +
                            "\n" + "ODOM 1 2 0.5 0.2 0.1 0 976052857.337530 nohost 0.1\n";
-  CarmenSource source(parseLogText(text, "order.clf"));
+  CarmenSourceConfig logged_stamps;
+  logged_stamps.retime_window_lines = 0;
+  CarmenSource source(parseLogText(text, "order.clf"), logged_stamps);
   CHECK(source.scanCount() == 1);
   CHECK(source.odometryCount() == 3);
   CHECK(source.reorderedLines() == 3);  // every line after the first is older than it
@@ -83,6 +86,31 @@ TEST_CASE("CarmenSource merges odometry and scans in stamp order, odometry first
   CHECK(odom.linear_velocity_m_s.x() == Approx(0.2));
   CHECK(odom.angular_velocity_rad_s.z() == Approx(0.1));
   CHECK(std::string(streamName(messages[0])) == "odometry");
+}
+
+TEST_CASE("by default CarmenSource replays in file order, at stamps re-estimated from the logged ones") {
+  // Driven 1 m per line along x; the third line is logged before the second.
+  const std::string text =
+      "ODOM 1 0 0 1 0 0 10.000000 nohost 0\n"
+      "ODOM 2 0 0 1 0 0 10.300000 nohost 0\n"
+      "ODOM 3 0 0 1 0 0 10.100000 nohost 0\n"
+      "ODOM 4 0 0 1 0 0 10.400000 nohost 0\n";
+  auto order = [&](std::size_t window) {
+    CarmenSourceConfig config;
+    config.retime_window_lines = window;
+    CarmenSource source(parseLogText(text, "order.clf"), config);
+    CHECK(source.reorderedLines() == 1);  // counted on the logged stamps either way
+    std::vector<double> x;
+    std::optional<Time> previous;
+    for (const auto& m : drain(source)) {
+      CHECK((!previous || stampOf(m) > *previous));
+      previous = stampOf(m);
+      x.push_back(std::get<OdometryPose>(m).T_odom_robot.translation().x());
+    }
+    return x;
+  };
+  CHECK(order(0) == std::vector<double>{1, 3, 2, 4});
+  CHECK(order(CarmenSourceConfig{}.retime_window_lines) == std::vector<double>{1, 2, 3, 4});
 }
 
 TEST_CASE("without ODOM lines the odometry comes from the scan lines' robot poses") {

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "planar_world.hpp"
 #include "test_support.hpp"
@@ -71,7 +72,7 @@ TEST_CASE("planar survey of a simulated corridor loop: every scan placed, in the
   app::SurveyOptions options;
   options.out_dir = dir / "run";
   app::CarmenOutputs outputs;
-  const auto summary = app::runCarmenSurvey(app::Config{}, log, options, &outputs);
+  const auto summary = app::runCarmenSurvey(app::Config{}, log, options, {}, &outputs);
 
   // About one keyframe per 0.5 m of the 44 m loop, plus the turns.
   CHECK(summary.keyframes > 80);
@@ -103,4 +104,36 @@ TEST_CASE("planar survey of a simulated corridor loop: every scan placed, in the
   CHECK(slam.translation_m.rmse < 0.05);
   CHECK(slam.translation_m.max < 0.1);
   CHECK(slam.rotation_deg.rmse < 0.5);
+}
+
+TEST_CASE("planar survey of a log stamped in bursts (intel's logger): every scan placed at its logged stamp") {
+  // Every line of each second is stamped at the second's end, 0.1 ms apart:
+  // five scans and ten odometry poses "within 1.5 ms", then nothing for 1 s.
+  // The motion comes from the odometry poses themselves (planar defaults),
+  // so the map holds whether the replay re-estimates the stamps or not.
+  const auto sim = test::planar::simulateLog(7, 0.1, 1.0);
+  TempDir dir;
+  const auto log = dir / "bursty.clf";
+  std::ofstream(log) << sim.text;
+  const auto truth = toTrajectory(sim.truth);
+  for (const std::size_t window : {app::CarmenReplayOptions{}.retime_window_lines, std::size_t{0}}) {
+    app::SurveyOptions options;
+    options.out_dir = dir / ("run" + std::to_string(window));
+    app::CarmenOutputs outputs;
+    app::CarmenReplayOptions replay;
+    replay.retime_window_lines = window;
+    const auto summary = app::runCarmenSurvey(app::Config{}, log, options, replay, &outputs);
+    const auto estimate = app::eval::readTumTrajectory(outputs.trajectory);
+    const auto ate = app::eval::computeAte(truth, estimate, app::eval::Alignment::origin);
+    INFO("retime window " << window << ": " << app::formatSummary(summary) << "ATE rms " << ate.translation_m.rmse
+                          << " max " << ate.translation_m.max);
+    CHECK(estimate.size() == sim.truth.size());  // every scan, at its logged stamp
+    CHECK(ate.samples.size() == truth.size());
+    CHECK(ate.translation_m.rmse < 0.05);
+    CHECK(ate.translation_m.max < 0.1);
+    CHECK(ate.rotation_deg.rmse < 0.5);
+    const auto report = nlohmann::json::parse(std::ifstream(options.out_dir / "carmen.json"));
+    CHECK(report["retiming"]["window_lines"] == window);
+    CHECK((report["retiming"]["shifted_over_50ms"].get<std::size_t>() > 100) == (window > 0));
+  }
 }

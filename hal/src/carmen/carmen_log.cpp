@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "line_reader.hpp"
@@ -115,7 +116,7 @@ OdometryRecord parseOdom(FieldCursor& c, std::size_t line) {
   r.tv_m_s = c.number("tv");
   r.rv_rad_s = c.number("rv");
   r.accel_m_s2 = c.number("accel");
-  r.stamp = c.trailer();
+  r.stamp = r.logged_stamp = c.trailer();
   return r;
 }
 
@@ -135,7 +136,7 @@ LaserRecord parseOldLaser(FieldCursor& c, std::string_view name, std::size_t lin
   r.angular_resolution_rad = beams.angular_resolution_rad;
   r.odom_laser = c.pose("laser pose");
   r.odom_robot = c.pose("odometry");
-  r.stamp = c.trailer();
+  r.stamp = r.logged_stamp = c.trailer();
   return r;
 }
 
@@ -169,7 +170,7 @@ LaserRecord parseRawLaser(FieldCursor& c, std::string_view name, std::size_t lin
   r.line = line;
   parseLaserHeader(c, r);
   parseRemissions(c, r);
-  r.stamp = c.trailer();
+  r.stamp = r.logged_stamp = c.trailer();
   return r;
 }
 
@@ -192,7 +193,7 @@ LaserRecord parseRobotLaser(FieldCursor& c, std::string_view name, std::size_t l
   c.number("forward_safety_dist");
   c.number("side_safety_dist");
   if (!old_layout) c.number("turn_axis");
-  r.stamp = c.trailer();
+  r.stamp = r.logged_stamp = c.trailer();
   return r;
 }
 
@@ -333,6 +334,38 @@ LogContents parseLogText(std::string_view text, const std::filesystem::path& nam
     text = newline == std::string_view::npos ? std::string_view{} : text.substr(newline + 1);
   }
   return log;
+}
+
+RetimeStats retimeInFileOrder(LogContents& log, std::size_t window_lines) {
+  std::vector<std::pair<std::size_t, Time*>> by_line;  // (line number, stamp to rewrite)
+  by_line.reserve(log.odometry.size() + log.lasers.size());
+  for (auto& r : log.odometry) by_line.emplace_back(r.line, &r.stamp);
+  for (auto& r : log.lasers) by_line.emplace_back(r.line, &r.stamp);
+  std::sort(by_line.begin(), by_line.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const std::size_t n = by_line.size();
+  // Prefix sums of the logged stamps in ns, relative to the first (no overflow).
+  const std::int64_t base = n ? toNanoseconds(*by_line.front().second) : 0;
+  std::vector<std::int64_t> prefix(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + (toNanoseconds(*by_line[i].second) - base);
+
+  RetimeStats stats;
+  stats.window_lines = window_lines;
+  if (window_lines == 0) return stats;
+  stats.lines = n;
+  std::optional<std::int64_t> previous_ns;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t half = std::min({window_lines, i, n - 1 - i});
+    const std::size_t from = i - half, to = i + half + 1;
+    std::int64_t mean_ns = base + (prefix[to] - prefix[from]) / static_cast<std::int64_t>(to - from);
+    if (previous_ns) mean_ns = std::max(mean_ns, *previous_ns + 1000);
+    previous_ns = mean_ns;
+    Time& stamp = *by_line[i].second;
+    const double shift_s = std::abs(static_cast<double>(mean_ns - toNanoseconds(stamp))) * 1e-9;
+    stats.max_shift_s = std::max(stats.max_shift_s, shift_s);
+    stats.shifted_over_50ms += shift_s > 0.05 ? 1 : 0;
+    stamp = timeFromNanoseconds(mean_ns);
+  }
+  return stats;
 }
 
 }  // namespace tslam::hal::carmen

@@ -30,8 +30,8 @@ bool differs(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 std::size_t countReorderedLines(const LogContents& log) {
   std::vector<std::pair<std::size_t, Time>> by_line;
   by_line.reserve(log.odometry.size() + log.lasers.size());
-  for (const auto& r : log.odometry) by_line.emplace_back(r.line, r.stamp);
-  for (const auto& r : log.lasers) by_line.emplace_back(r.line, r.stamp);
+  for (const auto& r : log.odometry) by_line.emplace_back(r.line, r.logged_stamp);
+  for (const auto& r : log.lasers) by_line.emplace_back(r.line, r.logged_stamp);
   std::sort(by_line.begin(), by_line.end());
   std::size_t reordered = 0;
   std::optional<Time> latest;
@@ -92,9 +92,10 @@ CarmenSource::CarmenSource(LogContents log, CarmenSourceConfig config) : log_(st
   using Odometry = CarmenSourceConfig::Odometry;
   odometry_from_laser_ =
       config_.odometry == Odometry::laser_lines || (config_.odometry == Odometry::automatic && log_.odometry.empty());
+  reordered_lines_ = countReorderedLines(log_);
+  retiming_ = retimeInFileOrder(log_, config_.retime_window_lines);
   chooseExtrinsic();
   buildEvents();
-  reordered_lines_ = countReorderedLines(log_);
 }
 
 void CarmenSource::chooseExtrinsic() {

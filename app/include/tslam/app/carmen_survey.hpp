@@ -26,10 +26,18 @@ namespace tslam::app {
 // held level, no doors, no deskew (a 2D scan has no point times).
 Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser);
 
+// How the log is replayed.
+struct CarmenReplayOptions {
+  // hal::carmen::CarmenSourceConfig::retime_window_lines: stamps re-estimated
+  // in file order (0: the logged stamps).
+  std::size_t retime_window_lines = 25;
+};
+
 // What the post-pass added to the run's folder.
 struct CarmenOutputs {
   ScanPlacementStats scans;
-  std::filesystem::path trajectory;           // trajectory_ggo.tum: every scan
+  std::size_t scans_at_duplicate_stamp = 0;   // logged at an earlier scan's stamp: no pose of their own
+  std::filesystem::path trajectory;           // trajectory_ggo.tum: every scan at its logged stamp
   std::filesystem::path keyframe_trajectory;  // trajectory_ggo_keyframes.tum: what runSurvey wrote
   std::filesystem::path map_image;            // map.png: every scan at its pose
   std::filesystem::path odometry_map_image;   // map_odometry.png: the same on raw odometry
@@ -40,6 +48,6 @@ struct CarmenOutputs {
 // carmen.json beside summary.json. Throws hal::carmen::CarmenLogError when
 // the log cannot be read at all.
 SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options,
-                              CarmenOutputs* outputs = nullptr);
+                              const CarmenReplayOptions& replay = {}, CarmenOutputs* outputs = nullptr);
 
 }  // namespace tslam::app

@@ -1,10 +1,12 @@
 #pragma once
-// The EKF's motion as a continuous path: its posterior body twist integrated
-// over time. The filter's posterior pose can jump when a correction reaches
-// back in time (a gyro bias learnt at a stop turns the whole past heading,
-// and with it the position hundreds of metres from the origin, by metres
-// within a second); keyframe increments, deskewing, scan merging and the SMS
-// guess need the motion, which the twist carries without the jump.
+// The robot's motion as a continuous path, for keyframe increments,
+// deskewing, scan merging and the SMS guess: either the EKF's posterior body
+// twist integrated over time (add), or a base controller's odometry poses
+// taken as they are (addPose). The filter's posterior pose can jump when a
+// correction reaches back in time (a gyro bias learnt at a stop turns the
+// whole past heading, and with it the position hundreds of metres from the
+// origin, by metres within a second); the twist carries the motion without
+// the jump. Between samples the path is the geodesic (constant body twist).
 #include <Eigen/Geometry>
 #include <deque>
 #include <optional>
@@ -22,6 +24,10 @@ class ContinuousOdometry {
   // update); one not after the newest is ignored. The first one starts the
   // path at its pose.
   void add(const estimation::PoseTwist& posterior);
+  // An odometry pose, in time order (one not after the newest is ignored);
+  // the path passes through it exactly. Past the newest the path goes on
+  // with the last interval's mean twist.
+  void addPose(hal::Time stamp, const Eigen::Isometry3d& T_odom_robot);
   // T_odom_robot on the continuous path at t (interpolated; predicted with
   // the last twist up to max_extrapolation_s past the newest); nullopt
   // outside the window.
@@ -36,6 +42,7 @@ class ContinuousOdometry {
   };
   static Eigen::Isometry3d advance(const Sample& from, const Eigen::Vector3d& v_robot, const Eigen::Vector3d& w_robot,
                                    double dt_s);
+  void append(const Sample& sample);
 
   double window_s_;
   double max_extrapolation_s_;

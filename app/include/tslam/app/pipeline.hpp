@@ -148,9 +148,11 @@ class Pipeline {
   Eigen::Isometry3d T_robot_lidar_;
   Eigen::Isometry3d T_robot_camera_;
   estimation::Odometry odometry_;
-  // The EKF's motion without its posterior's jumps ("motion" frame): every
+  // The robot's motion ("motion" frame): the EKF's without its posterior's
+  // jumps, or the odometry poses as they are (pipeline.motion); every
   // increment (keyframes, deskew, merge, SMS guess) is taken on it.
   ContinuousOdometry motion_;
+  bool motion_from_odometry_;
   std::unique_ptr<registration::Registration> registration_;
   std::optional<FeatureFallback> fallback_;  // when feature_fallback.enabled
   registration::SamplingConfig sampling_;

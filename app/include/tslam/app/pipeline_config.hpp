@@ -119,7 +119,13 @@ struct OptimisationConfig {
 
 struct PipelineConfig {
   std::string cloud_source = "lidar";  // lidar | camera
-  bool deskew = true;                  // undo motion during the LIDAR sweep with the EKF poses
+  // Where keyframe increments, deskewing, scan merging and the SMS guess take
+  // the robot's motion from: "ekf" (the filter's twist integrated,
+  // ContinuousOdometry) or "odometry" (the base controller's odometry poses
+  // as they are, interpolated between messages: a robot without an IMU, as
+  // in the CARMEN logs, where the filter adds nothing to them but lag).
+  std::string motion = "ekf";
+  bool deskew = true;  // undo motion during the LIDAR sweep with the EKF poses
   ExtrinsicConfig lidar_extrinsic{{0.25, 0.0, 0.75}, {0.0, 0.0, -90.0}};
   ExtrinsicConfig camera_extrinsic{{0.35, 0.0, 0.55}, {-90.0, 0.0, -90.0}};
   int camera_pixel_stride = 4;  // back-project every Nth pixel of the depth image

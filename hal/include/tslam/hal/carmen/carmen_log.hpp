@@ -27,7 +27,8 @@ Eigen::Isometry3d toIsometry(const Pose2& pose);
 
 // ODOM x y theta tv rv accel: the base's integrated pose and its velocities.
 struct OdometryRecord {
-  Time stamp{};  // ipc timestamp
+  Time stamp{};         // ipc timestamp, or its estimate after retimeInFileOrder
+  Time logged_stamp{};  // ipc timestamp as written in the log
   Pose2 odom_robot;
   double tv_m_s = 0.0, rv_rad_s = 0.0, accel_m_s2 = 0.0;
   std::size_t line = 0;
@@ -43,7 +44,8 @@ enum class LaserSlot : std::uint8_t { front = 1, rear = 2, third = 3, fourth = 4
 struct LaserRecord {
   std::string message;  // "FLASER", "ROBOTLASER1", ...
   LaserSlot slot = LaserSlot::front;
-  Time stamp{};  // ipc timestamp
+  Time stamp{};         // ipc timestamp, or its estimate after retimeInFileOrder
+  Time logged_stamp{};  // ipc timestamp as written in the log
   double start_angle_rad = 0.0;
   double angular_resolution_rad = 0.0;
   std::optional<double> max_range_m;  // given by ROBOTLASER/RAWLASER lines only
@@ -124,5 +126,25 @@ class CarmenLogError : public std::runtime_error {
 LogContents readLog(const std::filesystem::path& path);
 // The same from text already in memory; `name` stands for the file in reports.
 LogContents parseLogText(std::string_view text, const std::filesystem::path& name);
+
+// What retimeInFileOrder changed.
+struct RetimeStats {
+  std::size_t window_lines = 0;
+  std::size_t lines = 0;              // ODOM and laser lines retimed
+  std::size_t shifted_over_50ms = 0;  // lines whose stamp moved by more than 50 ms
+  double max_shift_s = 0.0;
+};
+
+// A CARMEN logger stamps a line when the message reaches it, and some logs
+// are written in bursts: intel has five scans within 4 ms, then up to 1.15 s
+// of nothing, some of them out of order, while the odometry in the same lines
+// advances evenly. The lines are in acquisition order; their stamps are not
+// acquisition times, and a filter fed "0.3 m in 1 ms" sees 300 m/s. This
+// replaces each ODOM and laser line's `stamp` by the mean of the logged stamps
+// of the lines around it in file order (window_lines before and after, fewer
+// at the ends so the window stays centred), made strictly increasing
+// (1 us apart at least); `logged_stamp` keeps what the log says. On a log
+// stamped at a steady rate the mean is the stamp itself. 0 changes nothing.
+RetimeStats retimeInFileOrder(LogContents& log, std::size_t window_lines);
 
 }  // namespace tslam::hal::carmen

@@ -1,7 +1,9 @@
 #pragma once
 // Replay of a CARMEN log as a MessageSource: wheel odometry (OdometryPose) and
 // one laser's scans (LidarScan, planar: z = 0 in the laser frame), merged in
-// ipc-timestamp order. The laser's mounting is given by T_robot_laser().
+// stamp order: by default the stamps re-estimated in file order
+// (retimeInFileOrder), which is the logged order on a log stamped steadily. The laser's mounting is given by
+// T_robot_laser().
 #include <filesystem>
 
 #include "tslam/hal/carmen/carmen_log.hpp"
@@ -23,6 +25,10 @@ struct CarmenSourceConfig {
   double no_return_range_m = 80.0;
   // Readings at or below this are dropped (0 = no echo on some lasers).
   double min_range_m = 0.0;
+  // Lines on either side whose logged stamps are averaged into a line's
+  // replay stamp (retimeInFileOrder; about 3 s of an intel-like log). 0
+  // replays at the logged stamps.
+  std::size_t retime_window_lines = 25;
 };
 
 // One scan line as a planar cloud in the laser frame, without the readings
@@ -49,8 +55,10 @@ class CarmenSource final : public MessageSource {
   // Scan lines of the chosen laser whose own laser/robot poses disagree with
   // T_robot_laser() by more than 1 cm or 0.5 deg (a corrected log, not a raw one).
   std::size_t extrinsicMismatches() const noexcept { return extrinsic_mismatches_; }
-  // Lines stamped earlier than a line before them (replayed in stamp order).
+  // Lines logged with a stamp earlier than a line before them.
   std::size_t reorderedLines() const noexcept { return reordered_lines_; }
+  // How the replay stamps were made from the logged ones.
+  const RetimeStats& retiming() const noexcept { return retiming_; }
 
   const LogContents& log() const noexcept { return log_; }
   std::size_t scanCount() const noexcept { return scans_; }
@@ -78,6 +86,7 @@ class CarmenSource final : public MessageSource {
   std::optional<Time> last_scan_, last_odometry_;
   std::size_t extrinsic_mismatches_ = 0;
   std::size_t reordered_lines_ = 0;
+  RetimeStats retiming_;
   bool odometry_from_laser_ = false;
 };
 
