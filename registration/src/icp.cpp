@@ -92,7 +92,7 @@ class Linearisation {
       n_source = source_.normals()[i].cast<double>();
       n_source_target = T.linear() * n_source;
     }
-    if (!compatible(nb.index, n, n_source_target)) return;
+    if (!compatible(i, nb.index, n, n_source_target)) return;
     switch (c_.metric) {
       case IcpMetric::PointToPlane: addPlaneResidual(T, p, p_target, q, n, acc); return;
       case IcpMetric::Symmetric: addSymmetricResidual(T, p, n_source, n_source_target, p_target, q, n, acc); return;
@@ -100,10 +100,12 @@ class Linearisation {
     }
   }
 
-  bool compatible(std::size_t j, const Eigen::Vector3d& n_target, const Eigen::Vector3d& n_source_target) const {
+  bool compatible(std::size_t i, std::size_t j, const Eigen::Vector3d& n_target,
+                  const Eigen::Vector3d& n_source_target) const {
     const bool plane_metric = c_.metric != IcpMetric::PointToPoint;
     if (plane_metric && (n_target.squaredNorm() == 0.0 || target_.planarity()[j] < c_.min_target_planarity))
       return false;
+    if (c_.metric == IcpMetric::Symmetric && source_.planarity()[i] < c_.min_source_planarity) return false;
     if (!needs_source_normal_) return true;
     if (n_source_target.squaredNorm() == 0.0 || n_target.squaredNorm() == 0.0) return false;
     return n_source_target.dot(n_target) >= min_cos_;

@@ -1,5 +1,6 @@
 // ICP on synthetic scenes with known transforms: recovery, degeneracy,
 // prior fusion, thread-count independence, failures; and the real pair once.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <fstream>
 
@@ -153,6 +154,61 @@ TEST_CASE("on a curved vault the symmetric metric is unbiased where point-to-pla
   // Height is where the curvature pulls. (Turning about the arch's own axis
   // is degenerate, so sideways and roll are left to the sampling's ends.)
   CHECK(std::abs(b.T_target_source.translation().z()) < 0.0005);
+}
+
+// A corridor's floor and walls (grids, 10 cm) and, in the source only, a
+// cable: collinear points 0.3 m in front of the left wall. A normal fitted to
+// a line is arbitrary; the symmetric metric measures along it.
+reg::PreparedCloud corridorWithCable(bool cable) {
+  reg::PointCloud cloud;
+  for (double x = -10.0; x <= 10.0; x += 0.1) {
+    for (double y = -2.0; y <= 2.0; y += 0.1) cloud.positions.emplace_back(x, y, 0.0f);
+    for (double z = 0.1; z <= 3.0; z += 0.1) {
+      cloud.positions.emplace_back(x, 2.0f, z);
+      cloud.positions.emplace_back(x, -2.0f, z);
+    }
+  }
+  if (cable)
+    for (double x = -8.0; x <= 8.0; x += 0.02) cloud.positions.emplace_back(x, 1.7f, 1.5f + 0.02 * x);
+  reg::NormalConfig normals;
+  normals.viewpoint = {0.0f, 0.0f, 1.0f};
+  return reg::PreparedCloud::build(cloud, normals);
+}
+
+TEST_CASE("the symmetric metric skips source points less planar than min_source_planarity") {
+  const auto source = corridorWithCable(true), target = corridorWithCable(false);
+  reg::IcpConfig config;
+  config.metric = reg::IcpMetric::Symmetric;
+  const auto pulled = reg::IcpRegistration(config).align(source, target, Eigen::Isometry3d::Identity());
+  config.min_source_planarity = 0.5;
+  const auto kept = reg::IcpRegistration(config).align(source, target, Eigen::Isometry3d::Identity());
+  REQUIRE(pulled.ok());
+  REQUIRE(kept.ok());
+  const auto e_pulled = reg::poseError(pulled.T_target_source, Eigen::Isometry3d::Identity());
+  const auto e_kept = reg::poseError(kept.T_target_source, Eigen::Isometry3d::Identity());
+  INFO("without: " << e_pulled.translation_m << " m, " << e_pulled.rotation_deg << " deg, " << pulled.inliers
+                   << " inliers; with: " << e_kept.translation_m << " m, " << e_kept.rotation_deg << " deg, "
+                   << kept.inliers << " inliers");
+  // The 801 cable points (and the grids' corner points) are below the
+  // threshold; only they are dropped.
+  const auto low = static_cast<std::size_t>(
+      std::count_if(source.planarity().begin(), source.planarity().end(), [](float p) { return p < 0.5f; }));
+  CHECK(low >= 801);
+  CHECK(pulled.inliers - kept.inliers >= 801);
+  CHECK(pulled.inliers - kept.inliers <= low);
+  CHECK(e_pulled.translation_m > 0.002);
+  CHECK(e_kept.translation_m < 1e-4);
+  CHECK(e_kept.rotation_deg < 1e-3);
+}
+
+TEST_CASE("min_source_planarity does not change the point-to-plane metric") {
+  const auto source = corridorWithCable(true), target = corridorWithCable(false);
+  reg::IcpConfig config;
+  const auto before = reg::IcpRegistration(config).align(source, target, Eigen::Isometry3d::Identity());
+  config.min_source_planarity = 0.5;
+  const auto after = reg::IcpRegistration(config).align(source, target, Eigen::Isometry3d::Identity());
+  CHECK(before.inliers == after.inliers);
+  CHECK(before.T_target_source.isApprox(after.T_target_source));
 }
 
 TEST_CASE("the symmetric metric recovers known transforms in a room and a featured corridor") {

@@ -40,6 +40,14 @@ struct IcpConfig {
   double max_normal_angle_deg = 180.0;
   // ...and whose planarity is at least this (plane metrics only; 0 disables).
   double min_target_planarity = 0.0;
+  // The symmetric metric also measures along the source's normal: a source
+  // point less planar than this is not matched (0 disables). A normal fitted
+  // across a crease, an occlusion edge or a thin object is tilted; tilted
+  // normals times the offsets between two clouds' scan patterns (shifted by
+  // the motion, one way ahead of the robot, the other way behind) make a yaw
+  // torque: on the simulated ring -3.5 mdeg per 1 m match, ~0 with the
+  // world's exact normals (docs/benchmarks.md, Pipeline, session 6).
+  double min_source_planarity = 0.0;
   RobustKernel kernel = RobustKernel::Huber;
   double kernel_scale_m = 0.1;  // residual where the kernel starts down-weighting
   int max_iterations = 30;
