@@ -10,6 +10,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -226,6 +227,16 @@ void reportConditioning(const Conditioning& c, RegistrationResult& result) {
   }
 }
 
+// Source points the metric may match at all: with the symmetric metric's
+// source planarity check, the ones that pass it (fitness is the inlier
+// ratio among them, so the check does not read as a poor overlap).
+std::size_t matchableSourcePoints(const IcpConfig& c, const PreparedCloud& source) {
+  if (c.metric != IcpMetric::Symmetric || c.min_source_planarity <= 0.0) return source.size();
+  const auto& planarity = source.planarity();
+  return static_cast<std::size_t>(
+      std::count_if(planarity.begin(), planarity.end(), [&](float p) { return p >= c.min_source_planarity; }));
+}
+
 std::string tooSmall(const char* which, std::size_t n, int min_points) {
   return std::string(which) + " cloud has " + std::to_string(n) +
          " points, fewer than min_points = " + std::to_string(min_points);
@@ -279,7 +290,8 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
   }
   result.T_target_source = T;
   result.inliers = acc.inliers;
-  result.fitness = static_cast<double>(acc.inliers) / static_cast<double>(source.size());
+  result.fitness = static_cast<double>(acc.inliers) /
+                   static_cast<double>(std::max<std::size_t>(matchableSourcePoints(config_, source), 1));
   result.rmse_m = acc.inliers > 0 ? std::sqrt(acc.squared_error / static_cast<double>(acc.inliers)) : 0.0;
   result.hessian = acc.H;
   const double sigma = std::max(result.rmse_m, config_.residual_sigma_m);

@@ -196,6 +196,9 @@ TEST_CASE("the symmetric metric skips source points less planar than min_source_
   CHECK(low >= 801);
   CHECK(pulled.inliers - kept.inliers >= 801);
   CHECK(pulled.inliers - kept.inliers <= low);
+  // Fitness counts the points that may match: the check is not a poor overlap.
+  CHECK(kept.fitness == Approx(static_cast<double>(kept.inliers) / static_cast<double>(source.size() - low)));
+  CHECK(kept.fitness > 0.99);
   CHECK(e_pulled.translation_m > 0.002);
   CHECK(e_kept.translation_m < 1e-4);
   CHECK(e_kept.rotation_deg < 1e-3);
