@@ -69,6 +69,8 @@ void describe(ConfigVisitor& v, r::IcpConfig& c) {
           "reject pairs whose normals differ by more than this; 180 disables", Range::between(0, 180));
   v.field("min_target_planarity", c.min_target_planarity, "reject targets less planar than this (0..1)",
           Range::between(0, 1));
+  v.field("min_source_planarity", c.min_source_planarity,
+          "symmetric metric: reject source points less planar than this (0..1)", Range::between(0, 1));
   std::string kernel = kernelName(c.kernel);
   v.choice("kernel", kernel, {"none", "huber", "cauchy"}, "robust kernel on the residuals");
   c.kernel = kernelFromName(kernel);

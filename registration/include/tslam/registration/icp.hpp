@@ -46,7 +46,8 @@ struct IcpConfig {
   // normals times the offsets between two clouds' scan patterns (shifted by
   // the motion, one way ahead of the robot, the other way behind) make a yaw
   // torque: on the simulated ring -3.5 mdeg per 1 m match, ~0 with the
-  // world's exact normals (docs/benchmarks.md, Pipeline, session 6).
+  // world's exact normals (docs/benchmarks.md, Pipeline, session 6). The
+  // result's fitness then counts only the source points that pass it.
   double min_source_planarity = 0.0;
   RobustKernel kernel = RobustKernel::Huber;
   double kernel_scale_m = 0.1;  // residual where the kernel starts down-weighting
