@@ -156,8 +156,7 @@ void requireReplayable(const hal::carmen::CarmenSource& source) {
 Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   auto& p = config.pipeline;
   p.cloud_source = "lidar";
-  p.motion = "odometry";  // no IMU: the filter would only lag the base's own poses
-  p.deskew = false;       // CARMEN scans carry no per-point times
+  p.deskew = false;  // CARMEN scans carry no per-point times
   p.lidar_extrinsic = toExtrinsic(T_robot_laser);
   p.accumulate_scans = 1;  // a 2D scan is dense along its line: one scan per keyframe
   p.keyframes = {0.5, 10.0, 0.0};

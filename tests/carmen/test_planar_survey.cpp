@@ -106,34 +106,49 @@ TEST_CASE("planar survey of a simulated corridor loop: every scan placed, in the
   CHECK(slam.rotation_deg.rmse < 0.5);
 }
 
-TEST_CASE("planar survey of a log stamped in bursts (intel's logger): every scan placed at its logged stamp") {
+TEST_CASE(
+    "planar survey of a log stamped in bursts (intel's logger): stamps re-estimated, poses at the logged stamps") {
   // Every line of each second is stamped at the second's end, 0.1 ms apart:
   // five scans and ten odometry poses "within 1.5 ms", then nothing for 1 s.
-  // The motion comes from the odometry poses themselves (planar defaults),
-  // so the map holds whether the replay re-estimates the stamps or not.
   const auto sim = test::planar::simulateLog(7, 0.1, 1.0);
   TempDir dir;
   const auto log = dir / "bursty.clf";
   std::ofstream(log) << sim.text;
   const auto truth = toTrajectory(sim.truth);
-  for (const std::size_t window : {app::CarmenReplayOptions{}.retime_window_lines, std::size_t{0}}) {
+  struct Run {
+    app::eval::AteResult ate;
+    nlohmann::json report;
+  };
+  auto run = [&](std::size_t retime_window_lines, const std::string& motion) {
+    app::Config config;
+    config.pipeline.motion = motion;
     app::SurveyOptions options;
-    options.out_dir = dir / ("run" + std::to_string(window));
+    options.out_dir = dir / (motion + std::to_string(retime_window_lines));
     app::CarmenOutputs outputs;
     app::CarmenReplayOptions replay;
-    replay.retime_window_lines = window;
-    const auto summary = app::runCarmenSurvey(app::Config{}, log, options, replay, &outputs);
+    replay.retime_window_lines = retime_window_lines;
+    const auto summary = app::runCarmenSurvey(config, log, options, replay, &outputs);
     const auto estimate = app::eval::readTumTrajectory(outputs.trajectory);
-    const auto ate = app::eval::computeAte(truth, estimate, app::eval::Alignment::origin);
-    INFO("retime window " << window << ": " << app::formatSummary(summary) << "ATE rms " << ate.translation_m.rmse
-                          << " max " << ate.translation_m.max);
     CHECK(estimate.size() == sim.truth.size());  // every scan, at its logged stamp
-    CHECK(ate.samples.size() == truth.size());
-    CHECK(ate.translation_m.rmse < 0.05);
-    CHECK(ate.translation_m.max < 0.1);
-    CHECK(ate.rotation_deg.rmse < 0.5);
-    const auto report = nlohmann::json::parse(std::ifstream(options.out_dir / "carmen.json"));
-    CHECK(report["retiming"]["window_lines"] == window);
-    CHECK((report["retiming"]["shifted_over_50ms"].get<std::size_t>() > 100) == (window > 0));
-  }
+    Run r{app::eval::computeAte(truth, estimate, app::eval::Alignment::origin),
+          nlohmann::json::parse(std::ifstream(options.out_dir / "carmen.json"))};
+    UNSCOPED_INFO("retime " << retime_window_lines << ", motion " << motion << ": " << app::formatSummary(summary)
+                            << "ATE rms " << r.ate.translation_m.rmse << " max " << r.ate.translation_m.max);
+    return r;
+  };
+  // The default: stamps re-estimated in file order, the EKF's motion.
+  const Run retimed = run(app::CarmenReplayOptions{}.retime_window_lines, "ekf");
+  CHECK(retimed.ate.samples.size() == truth.size());
+  CHECK(retimed.ate.translation_m.rmse < 0.05);
+  CHECK(retimed.ate.translation_m.max < 0.1);
+  CHECK(retimed.ate.rotation_deg.rmse < 0.5);
+  CHECK(retimed.report["retiming"]["shifted_over_50ms"].get<std::size_t>() > 100);
+  // At the logged stamps the filter reads "0.1 m in 0.1 ms"; the odometry
+  // poses themselves are still right scan by scan.
+  const Run logged = run(0, "ekf");
+  CHECK(logged.report["retiming"]["window_lines"] == 0);
+  CHECK(logged.ate.translation_m.rmse > 2 * retimed.ate.translation_m.rmse);
+  const Run logged_odometry = run(0, "odometry");
+  CHECK(logged_odometry.ate.translation_m.rmse < 0.05);
+  CHECK(logged_odometry.ate.translation_m.max < 0.1);
 }

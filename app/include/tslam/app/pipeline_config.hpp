@@ -122,8 +122,9 @@ struct PipelineConfig {
   // Where keyframe increments, deskewing, scan merging and the SMS guess take
   // the robot's motion from: "ekf" (the filter's twist integrated,
   // ContinuousOdometry) or "odometry" (the base controller's odometry poses
-  // as they are, interpolated between messages: a robot without an IMU, as
-  // in the CARMEN logs, where the filter adds nothing to them but lag).
+  // as they are, interpolated between messages). The filter gates the
+  // odometry's jumps (mit-csail's stalls, then 0.9 m in 0.2 s) and is the
+  // default; "odometry" holds where the stamps are wrong but the poses right.
   std::string motion = "ekf";
   bool deskew = true;  // undo motion during the LIDAR sweep with the EKF poses
   ExtrinsicConfig lidar_extrinsic{{0.25, 0.0, 0.75}, {0.0, 0.0, -90.0}};
