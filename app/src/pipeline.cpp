@@ -155,9 +155,9 @@ void Pipeline::process(const hal::SensorMessage& message) {
     {
       StopWatch watch(timing_.ekf_ms);
       const bool used = odometry_.process(message).used;
-      const auto* odometry_pose = std::get_if<hal::OdometryPose>(&message);
       if (motion_from_odometry_) {
-        if (odometry_pose) motion_.addPose(odometry_pose->stamp, odometry_pose->T_odom_robot);
+        if (const auto* pose = std::get_if<hal::OdometryPose>(&message))
+          motion_.addPose(pose->stamp, pose->T_odom_robot);
       } else if (const auto latest = odometry_.ekf().latestPoseTwist(); used && latest) {
         motion_.add(*latest);
       }

@@ -337,19 +337,30 @@ LogContents parseLogText(std::string_view text, const std::filesystem::path& nam
 }
 
 RetimeStats retimeInFileOrder(LogContents& log, std::size_t window_lines) {
-  std::vector<std::pair<std::size_t, Time*>> by_line;  // (line number, stamp to rewrite)
-  by_line.reserve(log.odometry.size() + log.lasers.size());
-  for (auto& r : log.odometry) by_line.emplace_back(r.line, &r.stamp);
-  for (auto& r : log.lasers) by_line.emplace_back(r.line, &r.stamp);
-  std::sort(by_line.begin(), by_line.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  const std::size_t n = by_line.size();
+  struct Line {
+    std::size_t number;
+    Time logged;
+    Time* stamp;  // the replay stamp to write
+  };
+  std::vector<Line> lines;
+  lines.reserve(log.odometry.size() + log.lasers.size());
+  for (auto& r : log.odometry) lines.push_back({r.line, r.logged_stamp, &r.stamp});
+  for (auto& r : log.lasers) lines.push_back({r.line, r.logged_stamp, &r.stamp});
+  std::sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a.number < b.number; });
+  const std::size_t n = lines.size();
   // Prefix sums of the logged stamps in ns, relative to the first (no overflow).
-  const std::int64_t base = n ? toNanoseconds(*by_line.front().second) : 0;
+  const std::int64_t base = n ? toNanoseconds(lines.front().logged) : 0;
   std::vector<std::int64_t> prefix(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + (toNanoseconds(*by_line[i].second) - base);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + (toNanoseconds(lines[i].logged) - base);
 
   RetimeStats stats;
   stats.window_lines = window_lines;
+  for (std::size_t i = 0, latest = 0; i < n; ++i) {
+    if (lines[i].logged < lines[latest].logged)
+      ++stats.reordered_lines;
+    else
+      latest = i;
+  }
   if (window_lines == 0) return stats;
   stats.lines = n;
   std::optional<std::int64_t> previous_ns;
@@ -359,11 +370,10 @@ RetimeStats retimeInFileOrder(LogContents& log, std::size_t window_lines) {
     std::int64_t mean_ns = base + (prefix[to] - prefix[from]) / static_cast<std::int64_t>(to - from);
     if (previous_ns) mean_ns = std::max(mean_ns, *previous_ns + 1000);
     previous_ns = mean_ns;
-    Time& stamp = *by_line[i].second;
-    const double shift_s = std::abs(static_cast<double>(mean_ns - toNanoseconds(stamp))) * 1e-9;
+    const double shift_s = std::abs(static_cast<double>(mean_ns - toNanoseconds(lines[i].logged))) * 1e-9;
     stats.max_shift_s = std::max(stats.max_shift_s, shift_s);
     stats.shifted_over_50ms += shift_s > 0.05 ? 1 : 0;
-    stamp = timeFromNanoseconds(mean_ns);
+    *lines[i].stamp = timeFromNanoseconds(mean_ns);
   }
   return stats;
 }

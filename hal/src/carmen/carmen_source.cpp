@@ -26,22 +26,6 @@ bool differs(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return delta.translation().norm() > 0.01 || angle > 0.5 * std::numbers::pi / 180.0;
 }
 
-// File order (line numbers) against stamp order: how many lines go back in time.
-std::size_t countReorderedLines(const LogContents& log) {
-  std::vector<std::pair<std::size_t, Time>> by_line;
-  by_line.reserve(log.odometry.size() + log.lasers.size());
-  for (const auto& r : log.odometry) by_line.emplace_back(r.line, r.logged_stamp);
-  for (const auto& r : log.lasers) by_line.emplace_back(r.line, r.logged_stamp);
-  std::sort(by_line.begin(), by_line.end());
-  std::size_t reordered = 0;
-  std::optional<Time> latest;
-  for (const auto& [line, stamp] : by_line) {
-    if (latest && stamp < *latest) ++reordered;
-    latest = latest ? std::max(*latest, stamp) : stamp;
-  }
-  return reordered;
-}
-
 }  // namespace
 
 LidarScan toLidarScan(const LaserRecord& record, const CarmenSourceConfig& config) {
@@ -92,7 +76,6 @@ CarmenSource::CarmenSource(LogContents log, CarmenSourceConfig config) : log_(st
   using Odometry = CarmenSourceConfig::Odometry;
   odometry_from_laser_ =
       config_.odometry == Odometry::laser_lines || (config_.odometry == Odometry::automatic && log_.odometry.empty());
-  reordered_lines_ = countReorderedLines(log_);
   retiming_ = retimeInFileOrder(log_, config_.retime_window_lines);
   chooseExtrinsic();
   buildEvents();

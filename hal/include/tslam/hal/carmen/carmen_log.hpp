@@ -130,6 +130,7 @@ LogContents parseLogText(std::string_view text, const std::filesystem::path& nam
 // What retimeInFileOrder changed.
 struct RetimeStats {
   std::size_t window_lines = 0;
+  std::size_t reordered_lines = 0;    // logged earlier than a line before them (counted at window 0 too)
   std::size_t lines = 0;              // ODOM and laser lines retimed
   std::size_t shifted_over_50ms = 0;  // lines whose stamp moved by more than 50 ms
   double max_shift_s = 0.0;
@@ -143,8 +144,9 @@ struct RetimeStats {
 // replaces each ODOM and laser line's `stamp` by the mean of the logged stamps
 // of the lines around it in file order (window_lines before and after, fewer
 // at the ends so the window stays centred), made strictly increasing
-// (1 us apart at least); `logged_stamp` keeps what the log says. On a log
-// stamped at a steady rate the mean is the stamp itself. 0 changes nothing.
+// (1 us apart at least), always from `logged_stamp`, which keeps what the log
+// says. On a log stamped at a steady rate the mean is the stamp itself. 0
+// changes nothing.
 RetimeStats retimeInFileOrder(LogContents& log, std::size_t window_lines);
 
 }  // namespace tslam::hal::carmen

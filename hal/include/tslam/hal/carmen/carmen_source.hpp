@@ -56,7 +56,7 @@ class CarmenSource final : public MessageSource {
   // T_robot_laser() by more than 1 cm or 0.5 deg (a corrected log, not a raw one).
   std::size_t extrinsicMismatches() const noexcept { return extrinsic_mismatches_; }
   // Lines logged with a stamp earlier than a line before them.
-  std::size_t reorderedLines() const noexcept { return reordered_lines_; }
+  std::size_t reorderedLines() const noexcept { return retiming_.reordered_lines; }
   // How the replay stamps were made from the logged ones.
   const RetimeStats& retiming() const noexcept { return retiming_; }
 
@@ -85,7 +85,6 @@ class CarmenSource final : public MessageSource {
   std::size_t delivered_scans_ = 0, delivered_odometry_ = 0;
   std::optional<Time> last_scan_, last_odometry_;
   std::size_t extrinsic_mismatches_ = 0;
-  std::size_t reordered_lines_ = 0;
   RetimeStats retiming_;
   bool odometry_from_laser_ = false;
 };
