@@ -73,6 +73,8 @@ reg::IcpConfig icpConfig() {
   return c;
 }
 
+#if defined(TSLAM_HAVE_PCL) || defined(TSLAM_HAVE_OPEN3D)
+// The peers' settings from ours, so the comparison is like for like.
 GlobalParams peerParams() {
   const reg::FeatureConfig ours = ourConfig();
   GlobalParams p;
@@ -80,6 +82,7 @@ GlobalParams peerParams() {
   p.inlier_distance_m = ours.ransac.inlier_distance_m;
   return p;
 }
+#endif
 
 // One trial's input: the voxelised clouds (source in its moved frame) and
 // the truth.
