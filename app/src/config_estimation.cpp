@@ -29,7 +29,10 @@ void describe(ConfigVisitor& v, est::KinematicsConfig& c) {
           Range::positive());
   v.field("slip_threshold_m_s", c.slip_threshold_m_s, "wheel disagreement above which the wheels are slipping",
           Range::atLeast(0));
-  v.field("slip_sigma_gain", c.slip_sigma_gain, "velocity sigma added per m/s of slip residual", Range::atLeast(0));
+  v.field("slip_sigma_gain", c.slip_sigma_gain,
+          "velocity sigma added, in units of the twist error one slipping wheel makes", Range::atLeast(0));
+  v.field("slip_correlation_s", c.slip_correlation_s,
+          "how long a slip's error persists (the sigma is scaled to cover it as a bias)", Range::positive());
   v.field("max_interval_s", c.max_interval_s, "longer encoder gaps restart the differencing", Range::positive());
 }
 

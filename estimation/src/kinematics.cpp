@@ -49,6 +49,15 @@ PlanarTwist differentialForward(const KinematicsConfig& config, const Eigen::Vec
   return t;
 }
 
+// One wheel running delta fast. Mecanum: all four sign patterns see delta / 4,
+// so the residual is delta / 4 and vx, vy, wz are off by residual, residual
+// and residual / lever. Skid steer: the residual is delta / 2, the side's mean
+// speed is off by delta / 2, so vx by residual / 2 and wz by residual / track.
+SlipTwistError slipTwistError(const KinematicsConfig& config, double slip_residual_m_s) {
+  if (config.platform == Platform::mecanum) return {slip_residual_m_s, slip_residual_m_s / mecanumLever(config)};
+  return {0.5 * slip_residual_m_s, slip_residual_m_s / config.track_width_m};
+}
+
 std::string toString(Platform platform) { return platform == Platform::mecanum ? "mecanum" : "differential"; }
 
 WheelOdometry::WheelOdometry(KinematicsConfig config) : config_(config) {}
@@ -59,13 +68,18 @@ std::size_t WheelOdometry::expectedWheelCount() const noexcept {
 
 namespace {
 
-Eigen::Matrix<double, 6, 6> velocityCovariance(const KinematicsConfig& c, const PlanarTwist& t, bool slipping) {
+Eigen::Matrix<double, 6, 6> velocityCovariance(const KinematicsConfig& c, const PlanarTwist& t, bool slipping,
+                                               double interval_s) {
   const double speed = std::hypot(t.vx, t.vy);
   double sigma_v = c.velocity_sigma_m_s + c.velocity_sigma_per_m_s * speed;
   double sigma_w = c.yaw_rate_sigma_rad_s + c.yaw_rate_sigma_per_rad_s * std::abs(t.wz);
   if (slipping) {
-    sigma_v += c.slip_sigma_gain * t.slip_residual_m_s;
-    sigma_w += c.slip_sigma_gain * t.slip_residual_m_s / (0.5 * c.track_width_m);
+    const SlipTwistError error = slipTwistError(c, t.slip_residual_m_s);
+    // A bias e over a slip of T s integrates to e T; white noise of sigma s per
+    // interval dt integrates to s sqrt(T dt): equal for s = e sqrt(T / dt).
+    const double persistence = std::sqrt(std::max(1.0, c.slip_correlation_s / interval_s));
+    sigma_v += c.slip_sigma_gain * error.speed_m_s;
+    sigma_w += c.slip_sigma_gain * persistence * error.yaw_rate_rad_s;
   }
   const double sigma_vy = c.platform == Platform::mecanum ? sigma_v : c.constraint_sigma_m_s;
   Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
@@ -119,7 +133,7 @@ WheelOdometryResult WheelOdometry::update(const hal::EncoderTicks& ticks) {
   v.yaw_rate_rad_s = twist.wz;
   v.slip_residual_m_s = twist.slip_residual_m_s;
   v.slipping = twist.slip_residual_m_s > config_.slip_threshold_m_s;
-  v.covariance = velocityCovariance(config_, twist, v.slipping);
+  v.covariance = velocityCovariance(config_, twist, v.slipping, dt);
   result.velocity = v;
   return result;
 }

@@ -12,6 +12,7 @@ tslam_add_test_suite(tslam_app_tests
     test_cli_carmen.cpp
     test_cli_graph.cpp
     test_cli_calibrate.cpp
+    test_cli_bench.cpp
     test_evaluation.cpp
     test_service.cpp
     test_service_run.cpp

@@ -33,7 +33,7 @@ Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, 
 // The LIDAR mounting to recover (the default configuration says 0.25, 0, 0.75, yaw -90).
 Eigen::Isometry3d trueExtrinsic() { return pose(0.27, -0.015, 0.71, 1.0 * kDeg, -0.6 * kDeg, -88.5 * kDeg); }
 
-std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using tslam::test::quoted;
 
 // A robot that drives and turns both ways (planar: flat floor; otherwise it
 // also rolls, pitches and climbs as on ramps), its reference poses and the
@@ -65,8 +65,8 @@ void writeDrive(const TempDir& dir, const Drive& d) {
 }
 
 std::string handEyeArgs(const TempDir& dir) {
-  return "calibrate handeye --min-pair-m 0.3 --min-pair-deg 5 --reference " + q(dir / "reference.tum") +
-         " --sensor-poses " + q(dir / "sensor.tum");
+  return "calibrate handeye --min-pair-m 0.3 --min-pair-deg 5 --reference " + quoted(dir / "reference.tum") +
+         " --sensor-poses " + quoted(dir / "sensor.tum");
 }
 
 double rotationErrorDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
@@ -77,7 +77,7 @@ double rotationErrorDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) 
 // the loader gives back the extrinsic.
 Eigen::Isometry3d loadedExtrinsic(const TempDir& dir, const std::string& yaml) {
   tslam::test::writeFile(dir / "calibrated.yaml", yaml);
-  const auto check = runTunnelslam("config --check " + q(dir / "calibrated.yaml"));
+  const auto check = runTunnelslam("config --check " + quoted(dir / "calibrated.yaml"));
   INFO(yaml << check.err);
   REQUIRE(check.exit_code == 0);
   return app::toIsometry(app::loadConfig(dir / "calibrated.yaml").pipeline.lidar_extrinsic);
@@ -100,7 +100,8 @@ cal::SyntheticTrackerSurvey trackerSurvey() {
 }
 
 std::string trackerArgs(const std::filesystem::path& csv) {
-  return "calibrate tracker " + q(csv) + " --robot-origin-offset -0.30 --robot-radius 0.03 --sensor-radius 0.05165";
+  return "calibrate tracker " + quoted(csv) +
+         " --robot-origin-offset -0.30 --robot-radius 0.03 --sensor-radius 0.05165";
 }
 
 }  // namespace
@@ -108,7 +109,7 @@ std::string trackerArgs(const std::filesystem::path& csv) {
 TEST_CASE("calibrate handeye on sensor poses prints a block the config loader accepts") {
   TempDir dir;
   writeDrive(dir, drive(60, false));
-  const auto run = runTunnelslam(handEyeArgs(dir) + " --out " + q(dir / "out.yaml"));
+  const auto run = runTunnelslam(handEyeArgs(dir) + " --out " + quoted(dir / "out.yaml"));
   INFO(run.out << run.err);
   REQUIRE(run.exit_code == 0);
   CHECK_THAT(run.out, Contains("# tunnelslam calibrate handeye: 59 pairs used, 0 rejected of 59"));
@@ -125,7 +126,7 @@ TEST_CASE("calibrate handeye on planar motion keeps the configured vertical offs
   tslam::test::writeFile(dir / "robot.yaml",
                          "pipeline:\n  lidar_extrinsic:\n    xyz_m: [0.25, 0.0, 0.80]\n"
                          "    rpy_deg: [0.0, 0.0, -90.0]\n");
-  const auto run = runTunnelslam(handEyeArgs(dir) + " --config " + q(dir / "robot.yaml"));
+  const auto run = runTunnelslam(handEyeArgs(dir) + " --config " + quoted(dir / "robot.yaml"));
   INFO(run.out << run.err);
   REQUIRE(run.exit_code == 0);
   CHECK_THAT(run.out, Contains("NOT EXCITED by the motions: translation along robot z (vertical offset)"));
@@ -155,8 +156,8 @@ TEST_CASE("calibrate handeye errors name what is wrong") {
   }
   SECTION("a missing reference file") {
     writeDrive(dir, drive(30, false));
-    const auto run = runTunnelslam("calibrate handeye --reference " + q(dir / "nope.tum") + " --sensor-poses " +
-                                   q(dir / "sensor.tum"));
+    const auto run = runTunnelslam("calibrate handeye --reference " + quoted(dir / "nope.tum") + " --sensor-poses " +
+                                   quoted(dir / "sensor.tum"));
     CHECK(run.exit_code == 1);
     CHECK_THAT(run.err, Contains((dir / "nope.tum").string()));
   }
@@ -171,8 +172,8 @@ TEST_CASE("calibrate handeye errors name what is wrong") {
     writeDrive(dir, drive(30, false));
     std::filesystem::create_directory(dir / "clouds");
     tslam::test::writeFile(dir / "clouds" / "sweep_a.ply", "ply\n");
-    const auto run =
-        runTunnelslam("calibrate handeye --reference " + q(dir / "reference.tum") + " --clouds " + q(dir / "clouds"));
+    const auto run = runTunnelslam("calibrate handeye --reference " + quoted(dir / "reference.tum") + " --clouds " +
+                                   quoted(dir / "clouds"));
     CHECK(run.exit_code == 1);
     CHECK_THAT(run.err, Contains("sweep_a.ply") && Contains("not a stamp in seconds"));
   }
@@ -228,12 +229,13 @@ TEST_CASE("calibrate usage errors exit 2, --help exits 0") {
   TempDir dir;
   writeDrive(dir, drive(12, false));
   CHECK(runTunnelslam("calibrate").exit_code == 2);
-  const auto neither = runTunnelslam("calibrate handeye --reference " + q(dir / "reference.tum"));
+  const auto neither = runTunnelslam("calibrate handeye --reference " + quoted(dir / "reference.tum"));
   CHECK(neither.exit_code == 2);
   CHECK_THAT(neither.err, Contains("--clouds") && Contains("--sensor-poses"));
-  CHECK(runTunnelslam(handEyeArgs(dir) + " --clouds " + q(dir.path())).exit_code == 2);
+  CHECK(runTunnelslam(handEyeArgs(dir) + " --clouds " + quoted(dir.path())).exit_code == 2);
   CHECK(runTunnelslam(handEyeArgs(dir) + " --kernel quadratic").exit_code == 2);
-  CHECK(runTunnelslam("calibrate handeye --sensor-poses " + q(dir / "sensor.tum")).exit_code == 2);  // no --reference
+  CHECK(runTunnelslam("calibrate handeye --sensor-poses " + quoted(dir / "sensor.tum")).exit_code ==
+        2);  // no --reference
   const auto help = runTunnelslam("calibrate handeye --help");
   CHECK(help.exit_code == 0);
   CHECK_THAT(help.out, Contains("--reference") && Contains("--merge") && Contains("--sensor-poses"));

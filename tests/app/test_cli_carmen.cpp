@@ -19,7 +19,7 @@ using tslam::test::writeFile;
 
 namespace {
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using tslam::test::quoted;
 
 // The first `count` lines of a bzip2-compressed text file.
 std::string firstLines(const std::filesystem::path& path, std::size_t count) {

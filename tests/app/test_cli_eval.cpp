@@ -10,7 +10,7 @@ using tslam::test::writeFile;
 
 namespace {
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using tslam::test::quoted;
 
 // Four poses one second apart: (0,0,0), (1,0,0), (2,0,90deg), (2,1,90deg).
 const char* kEstimate =

@@ -52,7 +52,7 @@ std::string ringGraph(bool with_vertices = true) {
   return out.str();
 }
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using tslam::test::quoted;
 
 nlohmann::json runJson(const std::string& args) {
   const auto run = tslam::test::runTunnelslam(args + " --json");

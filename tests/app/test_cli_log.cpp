@@ -18,7 +18,7 @@ namespace vlp = tslam::hal::codec::vlp16;
 
 namespace {
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using tslam::test::quoted;
 
 constexpr int kImu = 400;                      // 2 s at 200 Hz, minus a hole
 constexpr int kHoleFrom = 100, kHoleTo = 200;  // 0.5 s without IMU

@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <numbers>
 
 #include "tslam/estimation/kinematics.hpp"
@@ -72,6 +73,34 @@ TEST_CASE("mecanum: one wheel spinning faster is slip, and raises the covariance
   CHECK(slip.velocity->slip_residual_m_s == Approx(10 * kSpeedPerTick));  // 40 / 4 ticks
   CHECK(slip.velocity->covariance(0, 0) > 4 * ok.velocity->covariance(0, 0));
   CHECK(slip.velocity->covariance(5, 5) > 4 * ok.velocity->covariance(5, 5));
+}
+
+TEST_CASE("a slip's yaw-rate sigmas integrate to the heading error it makes, not a tenth of it") {
+  // Driving straight at 1 m/s, 100 Hz encoders, the front-left wheel 20 %
+  // fast for slip_correlation_s: every measured yaw rate is the slip's error.
+  for (const Platform platform : {Platform::mecanum, Platform::differential}) {
+    INFO(toString(platform));
+    const KinematicsConfig config = geometry(platform);
+    WheelOdometry odo(config);
+    const double dt = 0.01, ticks_per_interval = 1.0 / kSpeedPerTick / 10.0;  // 1 m/s
+    const int intervals = static_cast<int>(std::lround(config.slip_correlation_s / dt));
+    double heading_error = 0, heading_variance = 0, fl = 0, other = 0;
+    odo.update(ticks(0.0, {0, 0, 0, 0}));
+    for (int i = 1; i <= intervals; ++i) {
+      fl += 1.2 * ticks_per_interval;
+      other += ticks_per_interval;
+      const auto r =
+          odo.update(ticks(i * dt, {std::llround(fl), std::llround(other), std::llround(other), std::llround(other)}));
+      REQUIRE(r.velocity);
+      CHECK(r.velocity->slipping);
+      heading_error += r.velocity->yaw_rate_rad_s * dt;
+      heading_variance += r.velocity->covariance(5, 5) * dt * dt;
+    }
+    const double heading_sigma = std::sqrt(heading_variance);
+    CHECK(std::abs(heading_error) > 0.05);  // ~3-6 deg: the slip did turn the wheels' heading
+    CHECK(heading_sigma >= std::abs(heading_error));
+    CHECK(heading_sigma <= 1.5 * std::abs(heading_error));
+  }
 }
 
 TEST_CASE("differential: two wheels give forward speed and yaw rate, no sideways motion") {

@@ -58,6 +58,8 @@ void writeFile(const fs::path& path, const std::string& content) {
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
+std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+
 CommandResult runTunnelslam(const std::string& args) {
   TempDir dir;
   const std::string emulator = TSLAM_TEST_EMULATOR;  // empty natively

@@ -33,6 +33,9 @@ struct CommandResult {
   std::string err;  // stderr
 };
 
+// A path in single quotes, for the command lines below.
+std::string quoted(const std::filesystem::path& path);
+
 // Runs the built tunnelslam executable with `args` (shell-quoted by caller).
 CommandResult runTunnelslam(const std::string& args);
 

@@ -38,10 +38,17 @@ struct KinematicsConfig {
   double constraint_sigma_m_s = 0.02;
   // Doubt on roll and pitch rates being zero (floor slope changes are slow).
   double tilt_rate_sigma_rad_s = 0.05;
-  // Slip residual (m/s) up to which wheels count as consistent; above it the
-  // velocity sigmas grow by slip_sigma_gain * residual.
+  // Slip residual (m/s) up to which wheels count as consistent. Above it the
+  // velocity sigmas grow by slip_sigma_gain times the twist error the residual
+  // means when one wheel slips (slipTwistError). That error persists while
+  // the wheel slips, for about slip_correlation_s, but the filter takes each
+  // interval's noise as independent: the yaw-rate sigma is scaled by
+  // sqrt(slip_correlation_s / interval), so that its white noise integrates
+  // to the heading error of a bias over the episode. (The speed error of a
+  // slip, a few centimetres over an episode, is left unscaled.)
   double slip_threshold_m_s = 0.02;
-  double slip_sigma_gain = 2.0;
+  double slip_sigma_gain = 1.0;
+  double slip_correlation_s = 1.0;
   // Intervals longer than this are not turned into a velocity (a gap in the
   // encoder stream, not a mean speed).
   double max_interval_s = 0.5;
@@ -68,6 +75,13 @@ struct PlanarTwist {
 };
 PlanarTwist mecanumForward(const KinematicsConfig& config, const Eigen::Vector4d& rim_speeds_m_s);
 PlanarTwist differentialForward(const KinematicsConfig& config, const Eigen::VectorXd& rim_speeds_m_s);
+// The body-velocity error (m/s, rad/s) of one wheel slipping with this slip
+// residual: mecanum (residual, residual / (half wheelbase + half track)),
+// skid steer (residual / 2, residual / track).
+struct SlipTwistError {
+  double speed_m_s = 0.0, yaw_rate_rad_s = 0.0;
+};
+SlipTwistError slipTwistError(const KinematicsConfig& config, double slip_residual_m_s);
 // Inverse kinematics (used by tests and the simulator side): body twist -> rim speeds.
 Eigen::Vector4d mecanumInverse(const KinematicsConfig& config, double vx, double vy, double wz);
 
