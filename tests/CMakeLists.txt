@@ -21,15 +21,21 @@ else()
   set(tslam_test_timeout_s 300)
 endif()
 
-# tslam_add_test_suite(<name> SOURCES ... DEPENDS ...)
+# tslam_add_test_suite(<name> [RUN_SERIAL] SOURCES ... DEPENDS ...)
+# RUN_SERIAL: its tests run alone (ctest -j runs nothing beside them), for
+# tests that keep real time and lose data when another test takes the cores.
 function(tslam_add_test_suite name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPENDS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL" "" "SOURCES;DEPENDS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE tslam_test_support ${ARG_DEPENDS})
   tslam_set_warnings(${name})
+  set(serial FALSE)
+  if(ARG_RUN_SERIAL)
+    set(serial TRUE)
+  endif()
   catch_discover_tests(${name}
     TEST_PREFIX "${name}: "
-    PROPERTIES SKIP_REGULAR_EXPRESSION "TSLAM-SKIP:" TIMEOUT ${tslam_test_timeout_s})
+    PROPERTIES SKIP_REGULAR_EXPRESSION "TSLAM-SKIP:" TIMEOUT ${tslam_test_timeout_s} RUN_SERIAL ${serial})
 endfunction()
 
 # tslam_add_benchmark(<name> SOURCES ... DEPENDS ...): a Google Benchmark

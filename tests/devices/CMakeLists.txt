@@ -11,8 +11,9 @@ tslam_add_test_suite(tslam_devices_tests
     test_live_transports.cpp
   DEPENDS tslam::hal tslam::opencv)
 
-# The whole pipeline over the real transports (needs the app library).
-tslam_add_test_suite(tslam_devices_survey_tests
+# The whole pipeline over the real transports (needs the app library), fed at
+# real rate: it lost a metre of encoder data beside another survey test at -j2.
+tslam_add_test_suite(tslam_devices_survey_tests RUN_SERIAL
   SOURCES
     pty_pair.cpp
     test_survey_live.cpp
