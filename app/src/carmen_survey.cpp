@@ -213,7 +213,12 @@ SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path&
   if (lines_have_odometry) source_config.odometry = hal::carmen::CarmenSourceConfig::Odometry::laser_lines;
   hal::carmen::CarmenSource source(std::move(contents), source_config);
   requireReplayable(source);
-  const Config planar = planarDefaults(config, source.T_robot_laser());
+  Config planar = planarDefaults(config, source.T_robot_laser());
+  if (!replay.config_file.empty()) {
+    planar = loadConfig(replay.config_file, std::move(planar));
+    planar.run = config.run;  // with the command line's overrides, which the file does not know
+    planar.sim = config.sim;
+  }
   SurveyInput input;
   input.name = log.string();
   input.source = &source;

@@ -108,7 +108,9 @@ SurveySummary runConfiguredSurvey(const Config& config, const RunArgs& args, hal
   if (!args.replay.empty()) return runReplaySurvey(config, args.replay, options);
   if (!args.carmen.empty()) {
     try {
-      return runCarmenSurvey(config, args.carmen, options, args.carmen_replay);
+      CarmenReplayOptions replay = args.carmen_replay;
+      replay.config_file = args.config_file;
+      return runCarmenSurvey(config, args.carmen, options, replay);
     } catch (const hal::carmen::CarmenLogError& e) {
       throw CommandFailure(std::string("CARMEN log: ") + e.what());
     }

@@ -250,7 +250,7 @@ class YamlPrinter final : public ConfigVisitor {
 ConfigError::ConfigError(std::vector<std::string> problems)
     : std::runtime_error(joinLines(problems)), problems_(std::move(problems)) {}
 
-Config parseConfig(const std::string& yaml_text, const std::string& source) {
+Config parseConfig(const std::string& yaml_text, const std::string& source, Config base) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -259,19 +259,19 @@ Config parseConfig(const std::string& yaml_text, const std::string& source) {
   }
   if (root && !root.IsNull() && !root.IsMap())
     throw ConfigError({source + ":1: expected a mapping of sections at the top level"});
-  Config config;
+  Config config = std::move(base);
   YamlReader reader(root && root.IsMap() ? root : YAML::Node(YAML::NodeType::Map), source);
   describe(reader, config);
   reader.finish();
   return config;
 }
 
-Config loadConfig(const std::filesystem::path& path) {
+Config loadConfig(const std::filesystem::path& path, Config base) {
   std::ifstream in(path);
   if (!in) throw ConfigError({path.string() + ": cannot open configuration file"});
   std::stringstream text;
   text << in.rdbuf();
-  return parseConfig(text.str(), path.string());
+  return parseConfig(text.str(), path.string(), std::move(base));
 }
 
 std::string defaultConfigYaml() {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "test_support.hpp"
+#include "tslam/app/config.hpp"
 #include "tslam/hal/carmen/carmen_log.hpp"
 
 using Catch::Contains;
@@ -113,6 +114,24 @@ TEST_CASE(
   CHECK(j["used"] == written);
   // Scan matching corrects odometry, it does not replace it: consecutive scans agree to centimetres.
   CHECK(j["translation_m"]["mean"].get<double>() < 0.05);
+}
+
+TEST_CASE("run --carmen: what --config sets wins over the planar defaults") {
+  const auto data = tslam::test::dataDir();
+  const auto intel = data ? *data / "sequences/radish_2d/intel.clf.bz2" : std::filesystem::path{};
+  if (!data || !std::filesystem::exists(intel)) TSLAM_SKIP("sequences/radish_2d/intel.clf.bz2 not in the data folder");
+  TempDir dir;
+  writeFile(dir / "excerpt.clf", firstLines(intel, 400));
+  // The planar defaults: 5 neighbours, 5 cm voxels; the file: 3 neighbours.
+  writeFile(dir / "mine.yaml", "graph:\n  neighbours:\n    k: 3\n");
+  const auto run = runTunnelslam("run --carmen " + quoted(dir / "excerpt.clf") + " --config " +
+                                 quoted(dir / "mine.yaml") + " --out " + quoted(dir / "run") + " --no-export --quiet");
+  INFO(run.out << run.err);
+  REQUIRE(run.exit_code == 0);
+  const tslam::app::Config ran = tslam::app::loadConfig(dir / "run/config.yaml");
+  CHECK(ran.graph.neighbours.k == 3);                        // the file's
+  CHECK(ran.registration.sampling.voxel_m == Approx(0.05));  // the planar default, which the file does not set
+  CHECK(ran.run.out_dir == (dir / "run").string());          // the command line's
 }
 
 TEST_CASE("run --carmen: a missing log is a usage error, an unreadable one fails naming it") {

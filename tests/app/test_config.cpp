@@ -31,6 +31,16 @@ TEST_CASE("values given in the file override the defaults") {
   CHECK(c.run.out_dir == "/tmp/x");
 }
 
+TEST_CASE("a file laid over a base keeps the base where it is silent") {
+  Config base;
+  base.run.seed = 7;
+  base.graph.neighbours.k = 9;
+  const Config c = parseConfig("graph:\n  neighbours:\n    k: 3\n", "t.yaml", base);
+  CHECK(c.graph.neighbours.k == 3);
+  CHECK(c.run.seed == 7);
+  CHECK(c.run.out_dir == "tunnelslam-run");
+}
+
 TEST_CASE("the printed defaults parse back to the defaults") {
   const std::string text = defaultConfigYaml();
   CHECK_THAT(text, Contains("# seed of every random choice"));

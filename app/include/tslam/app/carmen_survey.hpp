@@ -31,6 +31,9 @@ struct CarmenReplayOptions {
   // hal::carmen::CarmenSourceConfig::retime_window_lines: stamps re-estimated
   // in file order (0: the logged stamps).
   std::size_t retime_window_lines = 25;
+  // The run's --config file, laid again over the planar defaults: what the
+  // file sets wins over them (empty: the defaults replace those fields).
+  std::filesystem::path config_file;
 };
 
 // What the post-pass added to the run's folder.
@@ -43,8 +46,8 @@ struct CarmenOutputs {
   std::filesystem::path odometry_map_image;   // map_odometry.png: the same on raw odometry
 };
 
-// Runs the survey on the log with planarDefaults (the values of `config`
-// that planarDefaults sets are replaced) and the post-pass, writing
+// Runs the survey on the log with planarDefaults over `config`, then
+// replay.config_file over those, and the post-pass, writing
 // carmen.json beside summary.json. Throws hal::carmen::CarmenLogError when
 // the log cannot be read at all.
 SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options,

@@ -53,8 +53,9 @@ void describe(ConfigVisitor& v, ServiceConfig& config);                     // a
 void describe(ConfigVisitor& v, Config& config);
 
 // Parses YAML text; `source` names it in error messages (usually the path).
-Config parseConfig(const std::string& yaml_text, const std::string& source);
-Config loadConfig(const std::filesystem::path& path);
+// What the text sets is laid over `base`; the rest keeps base's values.
+Config parseConfig(const std::string& yaml_text, const std::string& source, Config base = {});
+Config loadConfig(const std::filesystem::path& path, Config base = {});
 // The full default file, every option with its documentation.
 std::string defaultConfigYaml();
 // Any config written back as YAML (same layout as the default file).
