@@ -19,6 +19,7 @@ tslam_add_module(app
     src/keyframe_store.cpp
     src/pipeline.cpp
     src/feature_fallback.cpp
+    src/loop_closure.cpp
     src/config_pipeline.cpp
     src/config_registration.cpp
     src/survey.cpp

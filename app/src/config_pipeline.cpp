@@ -87,6 +87,30 @@ void describe(ConfigVisitor& v, FeatureFallbackConfig& c) {
           Range::positive());
 }
 
+void describe(ConfigVisitor& v, LoopClosureConfig& c) {
+  v.field("enabled", c.enabled, "search loop closures within the keyframe's uncertainty beyond the neighbours' reach");
+  v.field("min_path_m", c.min_path_m, "candidates are at least this far back along the path", Range::positive());
+  v.field("search_radius_m", c.search_radius_m, "pre-selection: earlier keyframes within this of the estimate",
+          Range::positive());
+  v.field("covariance_scale", c.covariance_scale,
+          "the graph's marginal position covariance times this (its edges are overconfident)", Range::positive());
+  v.field("drift_along_per_m", c.drift_along_per_m,
+          "gate's drift model: along-track and vertical sigma per metre since the last anchor", Range::atLeast(0));
+  v.field("drift_heading_deg_per_m", c.drift_heading_deg_per_m,
+          "gate's drift model: heading error per metre since the last anchor (across: its integral)",
+          Range::atLeast(0));
+  v.field("sigma_floor_m", c.sigma_floor_m, "the gate's sigma in any direction is never below this", Range::positive());
+  v.field("gate_chi2", c.gate_chi2, "position gate, squared Mahalanobis distance (3 dof)", Range::positive());
+  v.field("max_rotation_deg", c.max_rotation_deg, "a closure turning the estimate more than this is refused",
+          Range::positive());
+  v.field("max_candidates", c.max_candidates, "candidates registered per search, nearest in the gate first",
+          Range::atLeast(1));
+  v.field("every_keyframes", c.every_keyframes, "at most one search per this many keyframes", Range::atLeast(1));
+  v.field("coarse_correspondence_m", c.coarse_correspondence_m,
+          "correspondence distance of the coarse ICP from the place hypothesis", Range::positive());
+  v.field("min_fitness", c.min_fitness, "closures below this fitness are dropped", Range::between(0, 1));
+}
+
 }  // namespace
 
 void describe(ConfigVisitor& v, PipelineConfig& c) {
@@ -110,6 +134,8 @@ void describe(ConfigVisitor& v, PipelineConfig& c) {
             [&] { describe(v, c.neighbours); });
   v.section("feature_fallback", "descriptor registration where ICP's guess is poor (steps 5 and 9)",
             [&] { describe(v, c.feature_fallback); });
+  v.section("loop_closure", "loop closure beyond the neighbours' reach, within the keyframe's uncertainty (step 9b)",
+            [&] { describe(v, c.loop_closure); });
   v.field("optimise_every_keyframes", c.optimisation.every_keyframes,
           "incremental optimisation every N keyframes (and at each anchor)", Range::atLeast(1));
   v.field("gravity_prior", c.gravity_prior, "tie each keyframe's roll/pitch to the EKF's (which sees gravity)");

@@ -125,6 +125,7 @@ Pipeline::Pipeline(PipelineSetup setup)
       selector_(setup_.pipeline.keyframes),
       store_(setup_.keyframe_folder, setup_.pipeline.cloud_cache, normals_),
       graph_(graph::Dimension::kSE3),
+      distant_loops_(setup_.pipeline.loop_closure, setup_.registration.icp, *registration_),
       doors_(setup_.doors, setup_.pipeline.doors) {
   if (setup_.pipeline.feature_fallback.enabled)
     fallback_.emplace(setup_.pipeline.feature_fallback, setup_.registration.features, setup_.registration.icp);
@@ -135,6 +136,7 @@ Pipeline::~Pipeline() = default;
 PipelineStats Pipeline::stats() const {
   PipelineStats out = stats_;
   if (fallback_) out.feature_fallback = fallback_->stats();
+  out.distant_loops = distant_loops_.stats();
   return out;
 }
 
@@ -408,9 +410,17 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   }
 
   // Steps 8-9 (and 11): neighbours from the k-d tree, registered, each accepted match an edge.
+  int loop_closures = 0;
   {
     StopWatch watch(timing_.neighbours_ms);
-    matchNeighbours(id, prepared);
+    loop_closures = matchNeighbours(id, prepared);
+  }
+  // Step 9b: where the graph has drifted beyond the neighbours' reach, a loop
+  // closure searched within the keyframe's own uncertainty.
+  bool closed_distant_loop = false;
+  if (loop_closures == 0 && setup_.pipeline.loop_closure.enabled) {
+    StopWatch watch(timing_.loop_closure_ms);
+    closed_distant_loop = closeDistantLoop(id, *prepared);
   }
 
   // Step 10: anchor at a recognised section door.
@@ -431,9 +441,10 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
     }
   }
 
-  // Steps 12-13: optimise (fully after an anchor: it corrects the stretch since the
-  // last one) and rebuild the k-d tree of vertex positions; otherwise just index it.
-  if (anchored) {
+  // Steps 12-13: optimise (fully after an anchor or a distant loop closure: it
+  // corrects the stretch since the last one) and rebuild the k-d tree of vertex
+  // positions; otherwise just index it.
+  if (anchored || closed_distant_loop) {
     optimise(setup_.graph.batch);
   } else if (++keyframes_since_optimisation_ >= setup_.pipeline.optimisation.every_keyframes) {
     optimise(setup_.graph.incremental);
@@ -463,7 +474,7 @@ void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_wo
   graph_.addPrior(prior);
 }
 
-void Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud) {
+int Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud) {
   const auto& nc = setup_.graph.neighbours;
   std::unordered_set<graph::VertexId> exclude;
   for (int i = 1; i <= std::max(1, nc.exclude_predecessors); ++i) exclude.insert(id - i);
@@ -472,6 +483,7 @@ void Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const r
                               ? index_.withinRadius(p_world, nc.radius_m, static_cast<std::size_t>(nc.k), exclude)
                               : index_.nearest(p_world, static_cast<std::size_t>(nc.k), exclude);
   const auto& limits = setup_.pipeline.neighbours;
+  int loop_closures = 0;
   for (const auto& neighbour : neighbours) {
     ++stats_.neighbour_attempts;
     const auto target = store_.get(neighbour.id);
@@ -509,8 +521,71 @@ void Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const r
     graph_.addEdge(edge);
     ++stats_.neighbour_edges;
     stats_.loop_closures += loop_closure;
+    loop_closures += loop_closure;
+    // Tied to an earlier keyframe: its drift since an anchor is at most that one's.
+    if (loop_closure)
+      keyframes_.back().distance_since_anchor_m =
+          std::min(keyframes_.back().distance_since_anchor_m, earlier.distance_since_anchor_m);
     ++keyframes_.back().neighbour_edges;
   }
+  return loop_closures;
+}
+
+// Earlier keyframes near the estimate (search_radius_m) and far back along
+// the path (min_path_m): where a loop could close.
+std::vector<LoopCandidate> Pipeline::earlierKeyframesInReach(graph::VertexId id) const {
+  const auto& config = setup_.pipeline.loop_closure;
+  const auto near = index_.withinRadius(graph_.estimate(id).translation(), config.search_radius_m, keyframes_.size());
+  std::vector<LoopCandidate> earlier;
+  for (const auto& n : near)
+    if (keyframes_.back().distance_m - keyframes_[static_cast<std::size_t>(n.id)].distance_m >= config.min_path_m)
+      earlier.push_back({n.id, graph_.estimate(n.id), 0.0});
+  return earlier;
+}
+
+bool Pipeline::closeDistantLoop(graph::VertexId id, const registration::PreparedCloud& cloud) {
+  const auto& config = setup_.pipeline.loop_closure;
+  // Only a long stretch without an anchor or a loop closure drifts beyond the
+  // neighbours' reach (and elsewhere the marginal covariance is not worth its
+  // factorisation).
+  if (id < next_loop_search_ || keyframes_.back().distance_since_anchor_m < config.min_path_m) return false;
+  const auto earlier = earlierKeyframesInReach(id);
+  if (earlier.empty()) return false;
+  next_loop_search_ = id + config.every_keyframes;
+  // The graph's marginal covariance of this keyframe (relative to the fixed
+  // start and the anchors): one factorisation, only where a loop could close.
+  Eigen::Matrix3d marginal_world;
+  try {
+    marginal_world = graph_.positionCovariancesWorld({id}).front();
+  } catch (const std::runtime_error&) {
+    distant_loops_.countCovarianceFailure();
+    return false;
+  }
+  const Eigen::Isometry3d& T_world_current = graph_.estimate(id);
+  auto& current = keyframes_.back();
+  const Eigen::Matrix3d gate = gateCovariance(marginal_world, T_world_current, current.distance_since_anchor_m, config);
+  if (!beyondNeighbourReach(gate, setup_.registration.icp.max_correspondence_distance_m, config)) return false;
+  const auto candidates = gateCandidates(T_world_current, gate, earlier, config);
+  const auto closure = distant_loops_.search(T_world_current, gate, cloud, candidates,
+                                             [this](graph::VertexId k) { return store_.get(k); });
+  if (!closure) return false;
+  // Travel since an anchor continues from the earlier keyframe's.
+  current.distance_since_anchor_m = std::min(
+      current.distance_since_anchor_m, keyframes_[static_cast<std::size_t>(closure->target)].distance_since_anchor_m);
+  graph::Edge edge;
+  edge.from = closure->target;
+  edge.to = id;
+  edge.T_from_to = closure->result.T_target_source;
+  // In degenerate directions no information: the place hypothesis is held there.
+  edge.information = edgeInformation(Match{closure->result, Matrix6d::Zero(), false}, true, Matrix6d::Zero());
+  edge.kind = graph::EdgeKind::kLoopClosure;
+  // Plain least squares: its outlier rejection is the gate. A robust kernel
+  // on the edge's own sigma would refuse the very correction it is for (DCS
+  // at 10 m against 5 cm: weight 5e-5).
+  edge.kernel = graph::RobustKernel{};
+  graph_.addEdge(edge);
+  ++stats_.loop_closures;
+  return true;
 }
 
 void Pipeline::optimise(const graph::LmOptions& options) {

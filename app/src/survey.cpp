@@ -305,6 +305,15 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
                            {"unreliable", p.feature_fallback.unreliable},
                            {"rejected_aliased", p.feature_fallback.rejected_aliased},
                            {"rejected_ambiguous", p.feature_fallback.rejected_ambiguous}};
+  const auto& d = p.distant_loops;
+  j["distant_loops"] = {{"searches", d.searches},
+                        {"candidates", d.candidates},
+                        {"accepted", d.accepted},
+                        {"rejected_fitness", d.rejected_fitness},
+                        {"rejected_off_place", d.rejected_off_place},
+                        {"rejected_gate", d.rejected_gate},
+                        {"rejected_ambiguous", d.rejected_ambiguous},
+                        {"covariance_failures", d.covariance_failures}};
   j["processing_s"] = s.processing_s;
   j["source_s"] = s.source_s;
   j["realtime_factor"] = s.realtime_factor;
@@ -315,14 +324,9 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
   for (const auto& h : s.health)
     j["health"][h.stream] = {{"state", hal::toString(h.health.state)}, {"reason", h.health.reason}};
   const auto& t = s.timing;
-  j["stage_ms"] = {{"ekf", t.ekf_ms},
-                   {"deskew", t.deskew_ms},
-                   {"prepare", t.prepare_ms},
-                   {"sms", t.sms_ms},
-                   {"neighbours", t.neighbours_ms},
-                   {"doors", t.doors_ms},
-                   {"optimise", t.optimise_ms},
-                   {"store", t.store_ms}};
+  j["stage_ms"] = {{"ekf", t.ekf_ms},     {"deskew", t.deskew_ms},         {"prepare", t.prepare_ms},
+                   {"sms", t.sms_ms},     {"neighbours", t.neighbours_ms}, {"loop_closure", t.loop_closure_ms},
+                   {"doors", t.doors_ms}, {"optimise", t.optimise_ms},     {"store", t.store_ms}};
   if (s.error)
     for (const auto& [stage, e] : *s.error)
       j["error"][stage] = {{"rms_m", e.rms_m}, {"max_m", e.max_m}, {"final_m", e.final_m}};
@@ -339,6 +343,10 @@ std::string formatSummary(const SurveySummary& s) {
   o << "  distance        " << s.distance_m << " m over " << s.duration_s << " s\n";
   o << "  keyframes       " << s.keyframes << ", edges " << s.edges << " (" << s.pipeline.neighbour_edges
     << " neighbour, " << s.loop_closures << " loop closures)\n";
+  const auto& d = s.pipeline.distant_loops;
+  o << "  distant loops   " << d.accepted << " closed, " << d.searches << " searches, " << d.candidates
+    << " candidates, " << d.rejected_fitness << " poor fit, " << d.rejected_off_place << " off their place, "
+    << d.rejected_gate << " outside the gate, " << d.rejected_ambiguous << " ambiguous\n";
   o << "  doors           " << s.doors.anchored << " anchored, " << s.doors.detections << " detections, "
     << s.doors.rejected << " rejected, " << s.doors.missed << " missed\n";
   o << "  SMS rejected    " << s.pipeline.sms_rejected_failed << " failed, " << s.pipeline.sms_rejected_ekf
@@ -348,8 +356,8 @@ std::string formatSummary(const SurveySummary& s) {
     << " s\n";
   const auto& t = s.timing;
   o << "  stage ms        ekf " << t.ekf_ms << ", deskew " << t.deskew_ms << ", prepare " << t.prepare_ms << ", sms "
-    << t.sms_ms << ", neighbours " << t.neighbours_ms << ", doors " << t.doors_ms << ", optimise " << t.optimise_ms
-    << ", store " << t.store_ms << "\n";
+    << t.sms_ms << ", neighbours " << t.neighbours_ms << ", loop closure " << t.loop_closure_ms << ", doors "
+    << t.doors_ms << ", optimise " << t.optimise_ms << ", store " << t.store_ms << "\n";
   o << "  peak memory     " << s.peak_rss_mib << " MiB\n";
   for (const auto& h : s.health)
     if (h.health.state != hal::HealthState::ok)

@@ -7,6 +7,7 @@ tslam_add_test_suite(tslam_app_tests
     test_keyframes.cpp
     test_survey.cpp
     test_feature_fallback.cpp
+    test_loop_closure.cpp
     test_cli_eval.cpp
     test_cli_log.cpp
     test_cli_carmen.cpp

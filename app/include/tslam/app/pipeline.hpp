@@ -16,6 +16,7 @@
 #include "tslam/app/feature_fallback.hpp"
 #include "tslam/app/keyframe_selector.hpp"
 #include "tslam/app/keyframe_store.hpp"
+#include "tslam/app/loop_closure.hpp"
 #include "tslam/app/pipeline_config.hpp"
 #include "tslam/estimation/odometry.hpp"
 #include "tslam/graph/graph_config.hpp"
@@ -48,8 +49,10 @@ struct KeyframeRecord {
   Eigen::Isometry3d T_world_robot_ekf = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_world_robot_sms = Eigen::Isometry3d::Identity();
   Matrix6d ekf_covariance = Matrix6d::Zero();
-  double distance_m = 0.0;               // travelled since the start (EKF)
-  double distance_since_anchor_m = 0.0;  // travelled since the start or the last door anchor
+  double distance_m = 0.0;  // travelled since the start (EKF)
+  // Travelled since the start or the last door anchor; after a loop closure at
+  // most the earlier keyframe's (it is tied to it).
+  double distance_since_anchor_m = 0.0;
   SmsVerdict sms = SmsVerdict::first_keyframe;
   bool degenerate = false;  // the SMS match had unconstrained directions
   int neighbour_edges = 0;
@@ -58,10 +61,11 @@ struct KeyframeRecord {
 
 // Milliseconds spent per stage.
 struct StageTiming {
-  double ekf_ms = 0, deskew_ms = 0, prepare_ms = 0, sms_ms = 0, neighbours_ms = 0, doors_ms = 0, optimise_ms = 0,
-         store_ms = 0;
+  double ekf_ms = 0, deskew_ms = 0, prepare_ms = 0, sms_ms = 0, neighbours_ms = 0, loop_closure_ms = 0, doors_ms = 0,
+         optimise_ms = 0, store_ms = 0;
   double total() const {
-    return ekf_ms + deskew_ms + prepare_ms + sms_ms + neighbours_ms + doors_ms + optimise_ms + store_ms;
+    return ekf_ms + deskew_ms + prepare_ms + sms_ms + neighbours_ms + loop_closure_ms + doors_ms + optimise_ms +
+           store_ms;
   }
 };
 
@@ -74,6 +78,7 @@ struct PipelineStats {
   std::uint64_t neighbour_attempts = 0, neighbour_edges = 0, neighbour_rejected = 0, loop_closures = 0;
   std::uint64_t optimisations = 0;
   FeatureFallbackStats feature_fallback;
+  LoopClosureStats distant_loops;  // loop closures beyond the neighbours' reach (also in loop_closures)
 };
 
 class Pipeline {
@@ -141,7 +146,12 @@ class Pipeline {
   SmsVerdict judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const;
   Matrix6d edgeInformation(const Match& match, bool use_match, const Matrix6d& information_degenerate) const;
   void addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance);
-  void matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud);
+  // Returns the loop closures among the neighbour edges it added.
+  int matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud);
+  // Step 9b: a loop closure searched within the keyframe's own uncertainty
+  // where that is beyond the neighbours' reach; true when one was added.
+  bool closeDistantLoop(graph::VertexId id, const registration::PreparedCloud& cloud);
+  std::vector<LoopCandidate> earlierKeyframesInReach(graph::VertexId id) const;
   void optimise(const graph::LmOptions& options);
 
   PipelineSetup setup_;
@@ -161,6 +171,7 @@ class Pipeline {
   KeyframeStore store_;
   graph::PoseGraph graph_;
   graph::KeyframeIndex index_;
+  LoopClosureSearch distant_loops_;
   DoorAnchoring doors_;
 
   std::deque<Cloud> pending_;
@@ -170,6 +181,7 @@ class Pipeline {
   std::shared_ptr<const registration::PreparedCloud> previous_cloud_;
   Eigen::Isometry3d T_motion_previous_ = Eigen::Isometry3d::Identity();
   int keyframes_since_optimisation_ = 0;
+  graph::VertexId next_loop_search_ = 0;  // no distant loop search before this keyframe
   PipelineStats stats_;
   StageTiming timing_;
 };

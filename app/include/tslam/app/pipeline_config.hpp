@@ -113,6 +113,40 @@ struct FeatureFallbackConfig {
   double gate_sigma_floor_deg = 1.0;
 };
 
+// Loop closure where the graph has drifted beyond the neighbours' reach (the
+// ring's return to the start after a lap): earlier keyframes inside the
+// current keyframe's uncertainty, registered from a place hypothesis, kept
+// inside the same gate (app/src/loop_closure.cpp, docs/pipeline.md "Loop
+// closure beyond the neighbours").
+struct LoopClosureConfig {
+  bool enabled = true;
+  // Candidates are at least this far back along the path (the recent track
+  // is the neighbours' and the odometry's).
+  double min_path_m = 100.0;
+  // Pre-selection by Euclidean distance from the estimate; the gate decides.
+  double search_radius_m = 60.0;
+  // The gate's covariance: the graph's marginal position covariance times
+  // covariance_scale (its edges' information assumes independent residuals),
+  // plus a drift model over the travel since the last anchor, for the
+  // systematic drift the marginal does not see (the ICP's yaw bias on the
+  // ring: -0.36 deg per 100 m, 10 m sideways 480 m after the last door).
+  // Drift model, robot frame: along and vertical sigma drift_along_per_m *
+  // d; across, a heading error of drift_heading_deg_per_m * d carried over
+  // d: sigma drift_heading_deg_per_m * d^2 / 2 (in radians).
+  double covariance_scale = 4.0;
+  double drift_along_per_m = 0.005;
+  double drift_heading_deg_per_m = 0.006;
+  double sigma_floor_m = 0.3;      // the gate's sigma in any direction is never below this
+  double gate_chi2 = 11.34;        // position gate, chi-square 3 dof 99 %
+  double max_rotation_deg = 10.0;  // a closure turning the estimate more than this is refused
+  int max_candidates = 8;          // registered per search, nearest in the gate first
+  int every_keyframes = 3;         // at most one search per this many keyframes
+  // The coarse ICP's correspondence distance: the place hypothesis is off by
+  // up to half the keyframe spacing along the path, plus the lane wander.
+  double coarse_correspondence_m = 1.5;
+  double min_fitness = 0.5;
+};
+
 struct OptimisationConfig {
   int every_keyframes = 10;  // incremental optimisation every N keyframes (and at each anchor)
 };
@@ -142,6 +176,7 @@ struct PipelineConfig {
   DoorConfig doors;
   NeighbourMatchConfig neighbours;
   FeatureFallbackConfig feature_fallback;
+  LoopClosureConfig loop_closure;
   OptimisationConfig optimisation;
   // Each keyframe's roll/pitch tied to the EKF's (which sees gravity).
   bool gravity_prior = true;
