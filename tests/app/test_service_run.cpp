@@ -127,28 +127,13 @@ class NotifySocket {
   const std::string& name() const { return name_; }
   // Every datagram received so far (non-blocking after a short wait).
   std::vector<std::string> drain() {
-    while (receiveOne()) {
-    }
+    char buffer[4096];
+    for (ssize_t n; (n = ::recv(fd_, buffer, sizeof(buffer), 0)) > 0;)
+      received_.emplace_back(buffer, static_cast<std::size_t>(n));
     return received_;
-  }
-  // Receives until a datagram starting with `prefix` arrives (true) or `timeout` passes.
-  bool awaitMessage(const std::string& prefix, std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline)
-      if (receiveOne() && received_.back().rfind(prefix, 0) == 0) return true;
-    return false;
   }
 
  private:
-  // One datagram into received_, or false after the socket's 20 ms receive timeout.
-  bool receiveOne() {
-    char buffer[4096];
-    const ssize_t n = ::recv(fd_, buffer, sizeof(buffer), 0);
-    if (n <= 0) return false;
-    received_.emplace_back(buffer, static_cast<std::size_t>(n));
-    return true;
-  }
-
   std::string name_;
   int fd_ = -1;
   std::vector<std::string> received_;
@@ -196,15 +181,16 @@ TEST_CASE("service run: SIGTERM mid-run writes the outputs, systemd hears READY,
 
 TEST_CASE("service run: a second signal exits at once") {
   test::TempDir dir;
-  NotifySocket notify;
-  Child run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()}, dir / "log",
-            {"NOTIFY_SOCKET=" + notify.name()});
+  Child run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()}, dir / "log");
   REQUIRE(waitFor([&] { return filesIn(dir / "out" / "keyframes") >= 2; }, 60s * kSlow));
+  // Both signals reach the run together, so its clean stop (tens of ms this
+  // early) cannot complete between them: stopped, then a SIGTERM and a
+  // SIGINT (a second SIGTERM pending beside the first would merge into it),
+  // then continued.
+  run.signal(SIGSTOP);
   run.signal(SIGTERM);
-  // The second signal only once the first was taken (STOPPING=1): two SIGTERMs
-  // still pending together are one.
-  REQUIRE(notify.awaitMessage("STOPPING=1", 10s * kSlow));
-  run.signal(SIGTERM);
+  run.signal(SIGINT);
+  run.signal(SIGCONT);
   const auto code = run.wait(5s * kSlow);
   REQUIRE(code);
   CHECK(*code == 130);
