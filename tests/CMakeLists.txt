@@ -29,13 +29,9 @@ function(tslam_add_test_suite name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE tslam_test_support ${ARG_DEPENDS})
   tslam_set_warnings(${name})
-  set(serial FALSE)
-  if(ARG_RUN_SERIAL)
-    set(serial TRUE)
-  endif()
   catch_discover_tests(${name}
     TEST_PREFIX "${name}: "
-    PROPERTIES SKIP_REGULAR_EXPRESSION "TSLAM-SKIP:" TIMEOUT ${tslam_test_timeout_s} RUN_SERIAL ${serial})
+    PROPERTIES SKIP_REGULAR_EXPRESSION "TSLAM-SKIP:" TIMEOUT ${tslam_test_timeout_s} RUN_SERIAL ${ARG_RUN_SERIAL})
 endfunction()
 
 # tslam_add_benchmark(<name> SOURCES ... DEPENDS ...): a Google Benchmark

@@ -522,13 +522,18 @@ int Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const re
     ++stats_.neighbour_edges;
     stats_.loop_closures += loop_closure;
     loop_closures += loop_closure;
-    // Tied to an earlier keyframe: its drift since an anchor is at most that one's.
-    if (loop_closure)
-      keyframes_.back().distance_since_anchor_m =
-          std::min(keyframes_.back().distance_since_anchor_m, earlier.distance_since_anchor_m);
+    if (loop_closure) tieToEarlier(neighbour.id);
     ++keyframes_.back().neighbour_edges;
   }
   return loop_closures;
+}
+
+// A loop closure ties the current keyframe to an earlier one: its drift since
+// an anchor is at most that one's.
+void Pipeline::tieToEarlier(graph::VertexId earlier) {
+  auto& current = keyframes_.back();
+  current.distance_since_anchor_m =
+      std::min(current.distance_since_anchor_m, keyframes_[static_cast<std::size_t>(earlier)].distance_since_anchor_m);
 }
 
 // Earlier keyframes near the estimate (search_radius_m) and far back along
@@ -569,9 +574,7 @@ bool Pipeline::closeDistantLoop(graph::VertexId id, const registration::Prepared
   const auto closure = distant_loops_.search(T_world_current, gate, cloud, candidates,
                                              [this](graph::VertexId k) { return store_.get(k); });
   if (!closure) return false;
-  // Travel since an anchor continues from the earlier keyframe's.
-  current.distance_since_anchor_m = std::min(
-      current.distance_since_anchor_m, keyframes_[static_cast<std::size_t>(closure->target)].distance_since_anchor_m);
+  tieToEarlier(closure->target);
   graph::Edge edge;
   edge.from = closure->target;
   edge.to = id;

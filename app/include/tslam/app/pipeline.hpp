@@ -152,6 +152,7 @@ class Pipeline {
   // where that is beyond the neighbours' reach; true when one was added.
   bool closeDistantLoop(graph::VertexId id, const registration::PreparedCloud& cloud);
   std::vector<LoopCandidate> earlierKeyframesInReach(graph::VertexId id) const;
+  void tieToEarlier(graph::VertexId earlier);
   void optimise(const graph::LmOptions& options);
 
   PipelineSetup setup_;
