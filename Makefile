@@ -9,10 +9,11 @@ DEMO_ARGS ?=
 # native/cross comparison (docs/deployment.md); not part of `make test`.
 CROSS_BUILD ?= build/cross-aarch64
 NATIVE_BUILD ?= build/$(PRESET)
-CROSS_TIMEOUT ?= 1800
-# One test at a time: the device tests' millisecond windows (reorder, reopen)
-# missed under qemu with two at once on a loaded machine.
-CROSS_TEST_JOBS ?= 1
+CROSS_TIMEOUT ?= 3600
+# The device tests, whose millisecond windows (reorder, reopen) missed under
+# qemu with two tests at once, run alone (RUN_SERIAL_EMULATED in
+# tests/devices/CMakeLists.txt); the rest two at a time.
+CROSS_TEST_JOBS ?= 2
 
 .PHONY: deps build demo test asan format clean cross-deps cross-build cross-test
 

@@ -13,19 +13,25 @@ target_compile_definitions(tslam_test_support PRIVATE
   TSLAM_TUNNELSLAM_EXE="$<TARGET_FILE:tunnelslam>"
   TSLAM_TEST_EMULATOR="${tslam_support_emulator}")
 
-# Under qemu-aarch64 the same test runs 5-20x slower (the VO test took
-# over 300 s): the per-test limit, which overrides ctest --timeout, grows.
+# Under qemu-aarch64 the same test runs 5-50x slower (a survey ~50x: the
+# floating point is emulated): the per-test limit, which overrides ctest
+# --timeout, grows.
 if(CMAKE_CROSSCOMPILING_EMULATOR)
-  set(tslam_test_timeout_s 1800)
+  set(tslam_test_timeout_s 3600)
 else()
   set(tslam_test_timeout_s 300)
 endif()
 
-# tslam_add_test_suite(<name> [RUN_SERIAL] SOURCES ... DEPENDS ...)
+# tslam_add_test_suite(<name> [RUN_SERIAL] [RUN_SERIAL_EMULATED] SOURCES ... DEPENDS ...)
 # RUN_SERIAL: its tests run alone (ctest -j runs nothing beside them), for
 # tests that keep real time and lose data when another test takes the cores.
+# RUN_SERIAL_EMULATED: alone only under the emulator, where millisecond
+# windows (reorder, reopen) are missed when another test takes a core.
 function(tslam_add_test_suite name)
-  cmake_parse_arguments(ARG "RUN_SERIAL" "" "SOURCES;DEPENDS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL;RUN_SERIAL_EMULATED" "" "SOURCES;DEPENDS" ${ARGN})
+  if(ARG_RUN_SERIAL_EMULATED AND CMAKE_CROSSCOMPILING_EMULATOR)
+    set(ARG_RUN_SERIAL TRUE)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE tslam_test_support ${ARG_DEPENDS})
   tslam_set_warnings(${name})

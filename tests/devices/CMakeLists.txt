@@ -1,4 +1,4 @@
-tslam_add_test_suite(tslam_devices_tests
+tslam_add_test_suite(tslam_devices_tests RUN_SERIAL_EMULATED
   SOURCES
     pty_pair.cpp
     test_slcan_encoders.cpp
