@@ -63,7 +63,7 @@ Eigen::Matrix3d diagonalCovariance(double sigma_x_m, double sigma_y_m, double si
 TEST_CASE("a return 3 m off laterally and 2 deg off in heading closes from the place hypothesis") {
   const LoopClosureConfig config;
   reg::RegistrationConfig registration = surveyRegistrationDefaults();
-  const FirstPass pass = firstPass();
+  FirstPass pass = firstPass();
   const Eigen::Isometry3d T_world_true = poseAt(2.3, 0.15, 1.0);
   const auto cloud = corridorCloud(T_world_true, 7);
   // The drifted graph: 0.6 m ahead, 3 m to the side, 2 deg turned; its
@@ -102,8 +102,12 @@ TEST_CASE("a return 3 m off laterally and 2 deg off in heading closes from the p
     CHECK(stats.candidates == candidates.size());
   }
   SECTION("with the axis counted as constrained, hypotheses that settle at different places are ambiguous") {
-    // The boxes' end faces hold ICP wherever it started: the hypotheses 1 m
-    // apart settle at different places along x, fitting alike.
+    // A scene that repeats (the magnets every 6.26 m): keyframe 8 (x = 4 m)
+    // saw what keyframe 6 saw 2 m back, so its hypothesis settles 2 m ahead
+    // of the others', fitting alike. (Without the repeat, whether a
+    // hypothesis slides to another place on the boxes' end faces depended
+    // on the last bits of the arithmetic: x86-64 and aarch64 differed.)
+    pass.clouds[8] = corridorCloud(poseAt(2.0, 0.0, 0.0), 108);
     registration.icp.degeneracy_threshold = 1e-4;
     const auto closure = close(stats);
     CHECK_FALSE(closure);

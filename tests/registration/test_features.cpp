@@ -48,8 +48,9 @@ reg::PointCloud roomCloud(const Eigen::Isometry3d& T_world_sensor, std::uint64_t
 
 // A yard: a 24 m x 24 m floor with 16 boxes of random size and heading
 // (the layout is fixed; `noise_seed` draws the measurement noise), all of it
-// seen, in the yard's frame.
-reg::PointCloud yardCloud(std::uint64_t noise_seed) {
+// seen, in the yard's frame. `point_symmetric`: each box has a twin turned
+// 180 deg about the yard's centre, so the yard looks the same both ways.
+reg::PointCloud yardCloud(std::uint64_t noise_seed, bool point_symmetric = false) {
   std::mt19937_64 layout(11), measurement(noise_seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> noise(0.0, 0.01);
@@ -64,6 +65,7 @@ reg::PointCloud yardCloud(std::uint64_t noise_seed) {
     const Eigen::Vector3d half(0.25 + 0.75 * u(layout), 0.25 + 0.75 * u(layout), 0.25 + 0.75 * u(layout));
     const Eigen::Isometry3d T_yard_box(Eigen::Translation3d(-10 + 20 * u(layout), -10 + 20 * u(layout), half.z()) *
                                        Eigen::AngleAxisd(2 * M_PI * u(layout), Eigen::Vector3d::UnitZ()));
+    const Eigen::Isometry3d T_yard_twin = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()) * T_yard_box;
     // Five faces (not the bottom) on a 0.1 m grid, in box coordinates.
     for (int axis = 0; axis < 3; ++axis) {
       const int i = (axis + 1) % 3, j = (axis + 2) % 3;
@@ -74,6 +76,7 @@ reg::PointCloud yardCloud(std::uint64_t noise_seed) {
             Eigen::Vector3d p;
             p[axis] = sign * half[axis], p[i] = a, p[j] = c;
             add(T_yard_box * p);
+            if (point_symmetric) add(T_yard_twin * p);
           }
       }
     }
@@ -272,8 +275,18 @@ TEST_CASE("an ambiguous coarse match is settled by the dense refinement, or refu
   CHECK(settled.settled_by_refinement);
   CHECK_FALSE(settled.runner_up_chosen);
   requireClose(settled.refined.T_target_source, P, 0.05, 0.5);
-  config.ambiguity_fitness_margin = 2.0;  // no fitness difference can reach it
-  const auto refused = settle(config);
+  // A yard that looks the same turned 180 deg: the two poses are distinct
+  // basins that fit alike. (Forcing a tie on the plain yard by the margin
+  // alone depended on whether the runner-up's refinement slid into the
+  // best's basin, which x86-64 and aarch64 arithmetic decided differently.)
+  const auto symmetric_target =
+      reg::PreparedCloud::build(yardCloud(1, true).transformed(T_yard_target.inverse()), sampling(), {});
+  const auto symmetric_source = movedScan(yardCloud(2, true).transformed(T_yard_target.inverse()), P);
+  const auto refused = reg::FeatureRegistration(config).alignFeatures(
+      symmetric_source, reg::computeFeatures(symmetric_source, config), symmetric_target,
+      reg::computeFeatures(symmetric_target, config));
+  INFO(refused.refined.failure);
+  REQUIRE(refused.coarse.ambiguous);
   CHECK_FALSE(refused.refined.ok());
   CHECK_FALSE(refused.settled_by_refinement);
   CHECK_THAT(refused.refined.failure, Catch::Matchers::StartsWith("no reliable match: ambiguous"));
