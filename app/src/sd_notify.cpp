@@ -49,12 +49,18 @@ bool SdNotifier::send(const std::string& state) {
     last_error_ = std::string("socket: ") + std::strerror(errno);
     return false;
   }
-  const ssize_t sent = ::sendto(fd, state.data(), state.size(), MSG_NOSIGNAL,
+  // Never blocks: a datagram socket whose reader has fallen behind (the
+  // kernel queues net.unix.max_dgram_qlen, 10 here) would otherwise hold the
+  // watchdog thread in sendto, and with it a clean stop that joins it. A
+  // dropped state is reported; the next ping follows.
+  const ssize_t sent = ::sendto(fd, state.data(), state.size(), MSG_NOSIGNAL | MSG_DONTWAIT,
                                 reinterpret_cast<const sockaddr*>(&address->first), address->second);
   const int error = errno;
   ::close(fd);
   if (sent != static_cast<ssize_t>(state.size())) {
-    last_error_ = "send to " + socket_path_ + ": " + std::strerror(error);
+    last_error_ = "send to " + socket_path_ + ": " +
+                  (error == EAGAIN || error == EWOULDBLOCK ? "its queue is full (nobody reads it), the message is dropped"
+                                                           : std::strerror(error));
     return false;
   }
   return true;

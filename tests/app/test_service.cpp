@@ -193,6 +193,19 @@ TEST_CASE("sd_notify: without NOTIFY_SOCKET nothing is sent, a socket nobody lis
   CHECK_THAT(relative.lastError(), Catch::Contains("relative/path"));
 }
 
+TEST_CASE("sd_notify: a notify socket nobody reads drops the message instead of blocking the sender") {
+  // The kernel queues net.unix.max_dgram_qlen datagrams (10 by default);
+  // past that a blocking send would wait for the reader forever.
+  const std::string name = abstractName();
+  NotifySocket socket(name);
+  SdNotifier notifier(name);
+  int sent = 0;
+  for (int i = 0; i < 2000 && notifier.watchdog(); ++i) ++sent;
+  CHECK(sent < 2000);
+  CHECK_THAT(notifier.lastError(), Catch::Contains("queue is full"));
+  CHECK(socket.receive(1s) == std::optional<std::string>("WATCHDOG=1"));  // what was queued arrives
+}
+
 TEST_CASE("watchdog period: WATCHDOG_USEC for this process only") {
   ::setenv("WATCHDOG_USEC", "30000000", 1);
   ::unsetenv("WATCHDOG_PID");

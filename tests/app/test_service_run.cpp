@@ -156,12 +156,24 @@ TEST_CASE("service run: SIGTERM mid-run writes the outputs, systemd hears READY,
   NotifySocket notify;
   Child run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()}, dir / "log",
             {"NOTIFY_SOCKET=" + notify.name(), "WATCHDOG_USEC=400000"});
-  // Mid-run: a few keyframes are on disk.
-  const bool progressed = waitFor([&] { return filesIn(dir / "out" / "keyframes") >= 5; }, 60s * kSlow);
+  // Mid-run: a few keyframes are on disk. The socket is read all along, as
+  // systemd does: its kernel queue holds only 10 datagrams.
+  const bool progressed = waitFor(
+      [&] {
+        notify.drain();
+        return filesIn(dir / "out" / "keyframes") >= 5;
+      },
+      60s * kSlow);
   INFO(test::readFile(dir / "log"));
   REQUIRE(progressed);
   run.signal(SIGTERM);
-  const auto code = run.wait(60s * kSlow);
+  std::optional<int> code;
+  waitFor(
+      [&] {
+        notify.drain();
+        return (code = run.wait(0ms)).has_value();
+      },
+      60s * kSlow);
   INFO(test::readFile(dir / "log"));
   REQUIRE(code);
   CHECK(*code == 0);
