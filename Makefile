@@ -15,7 +15,7 @@ CROSS_TIMEOUT ?= 3600
 # tests/devices/CMakeLists.txt); the rest two at a time.
 CROSS_TEST_JOBS ?= 2
 
-.PHONY: deps build demo test asan format clean cross-deps cross-build cross-test
+.PHONY: deps build demo test asan format clean cross-deps cross-build cross-test cross-ci
 
 deps:
 	toolchains/install-deps.sh
@@ -46,6 +46,18 @@ cross-test: cross-build
 	cmake --preset $(PRESET) -B $(NATIVE_BUILD)
 	cmake --build $(NATIVE_BUILD) -j $(JOBS) --target tunnelslam
 	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(CROSS_TEST_JOBS) --timeout $(CROSS_TIMEOUT)
+	toolchains/compare-native-cross.sh $(NATIVE_BUILD)/app/tunnelslam $(CROSS_BUILD)/app/tunnelslam
+
+# What CI runs of the cross build (.ci/run, after `make test`): every suite
+# but the app's (its surveys are most of the ~20 min the full set takes under
+# qemu), then the native/cross comparison, which runs a whole survey on
+# aarch64.
+CROSS_CI_EXCLUDE ?= ^tslam_(app|devices_survey)_tests:
+cross-ci: cross-build
+	cmake --preset $(PRESET) -B $(NATIVE_BUILD)
+	cmake --build $(NATIVE_BUILD) -j $(JOBS) --target tunnelslam
+	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(CROSS_TEST_JOBS) --timeout $(CROSS_TIMEOUT) \
+	  -E '$(CROSS_CI_EXCLUDE)'
 	toolchains/compare-native-cross.sh $(NATIVE_BUILD)/app/tunnelslam $(CROSS_BUILD)/app/tunnelslam
 
 format:
