@@ -94,6 +94,17 @@ Eigen::Isometry3d toIsometry(const ExtrinsicConfig& e) {
 
 namespace {
 
+// `pose` with its heading kept and its roll and pitch replaced by those of
+// `attitude` (R = Rz(yaw) Ry(pitch) Rx(roll)).
+Eigen::Isometry3d withTiltOf(const Eigen::Isometry3d& pose, const Eigen::Isometry3d& attitude) {
+  const auto yaw = [](const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); };
+  const Eigen::Matrix3d tilt =
+      Eigen::AngleAxisd(-yaw(attitude.linear()), Eigen::Vector3d::UnitZ()) * attitude.linear();
+  Eigen::Isometry3d out = pose;
+  out.linear() = Eigen::AngleAxisd(yaw(pose.linear()), Eigen::Vector3d::UnitZ()) * tilt;
+  return out;
+}
+
 // (b), (c): floor removal and the range filter are the sampler's.
 registration::SamplingConfig samplingFor(const PipelineSetup& setup) {
   registration::SamplingConfig sampling = setup.registration.sampling;
@@ -386,7 +397,11 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   record.T_world_robot_sms = first ? record.T_world_robot_ekf : keyframes_.back().T_world_robot_sms * T_prev_cur;
 
   // Step 6: frame change into GGO coordinates (the optimised previous pose).
-  const Eigen::Isometry3d T_world_cur = first ? record.T_world_robot_ekf : graph_.estimate(id - 1) * T_prev_cur;
+  // The start's tilt is the charging station's, which is known: at the first
+  // instant the EKF has not yet levelled on gravity (1.5 deg of pitch in the
+  // room, which tilted the whole graph: 5 cm of height error).
+  const Eigen::Isometry3d T_world_cur = first ? withTiltOf(record.T_world_robot_ekf, setup_.T_world_start)
+                                              : graph_.estimate(id - 1) * T_prev_cur;
 
   // Step 7: the vertex with its cloud. The first keyframe is the start (charging
   // station), a known pose: step 10 fixes it.

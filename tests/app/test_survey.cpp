@@ -56,6 +56,33 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
   CHECK_NOTHROW(loadConfig(dir / "config.yaml"));
 }
 
+TEST_CASE("in the room the graph starts level at the charging station and the zig-zag returns within 5 cm") {
+  tslam::test::TempDir dir;
+  Config config;
+  config.sim.world = "room";
+  config.sim.duration_s = 80.0;  // the 4-lane zig-zag back to the start, 31.6 m
+  config.sim.camera.enabled = false;
+  SurveyOptions options;
+  options.out_dir = dir.path();
+  const SurveySummary s = runSimulatedSurvey(config, options);
+  INFO(formatSummary(s));
+  REQUIRE(s.error);
+  // The start vertex has the station's tilt, not the EKF's first, unlevelled
+  // estimate (1.5 deg of pitch; with it: max 0.083 m, 5 cm of it height).
+  const auto truth = eval::readTumTrajectory(dir / "sim" / "groundtruth.tum");
+  const auto ggo = eval::readTumTrajectory(dir / "trajectory_ggo.tum");
+  REQUIRE(!truth.empty());
+  REQUIRE(!ggo.empty());
+  const auto up_in_robot = [](const eval::StampedPose& p) {
+    return Eigen::Vector3d(p.T_world_robot.linear().transpose() * Eigen::Vector3d::UnitZ());
+  };
+  const double start_tilt_rad = std::acos(std::min(1.0, up_in_robot(truth.front()).dot(up_in_robot(ggo.front()))));
+  CHECK(start_tilt_rad < 1e-6);
+  // The issue's floor for the LIDAR in the room (measured: max 0.037 m).
+  CHECK(s.error->at("ggo").max_m < 0.05);
+  CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
+}
+
 TEST_CASE("a stop request ends the survey cleanly with its outputs written") {
   tslam::test::TempDir dir;
   std::atomic<bool> stop{false};
