@@ -42,23 +42,21 @@ cross-build: cross-deps
 	cmake --preset cross-aarch64 -B $(CROSS_BUILD)
 	cmake --build $(CROSS_BUILD) -j $(JOBS)
 
+# CROSS_TEST_EXCLUDE: a ctest -E regex of tests to leave out (none: the full set).
+CROSS_TEST_EXCLUDE ?=
 cross-test: cross-build
 	cmake --preset $(PRESET) -B $(NATIVE_BUILD)
 	cmake --build $(NATIVE_BUILD) -j $(JOBS) --target tunnelslam
-	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(CROSS_TEST_JOBS) --timeout $(CROSS_TIMEOUT)
+	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(CROSS_TEST_JOBS) --timeout $(CROSS_TIMEOUT) \
+	  $(if $(CROSS_TEST_EXCLUDE),-E '$(CROSS_TEST_EXCLUDE)')
 	toolchains/compare-native-cross.sh $(NATIVE_BUILD)/app/tunnelslam $(CROSS_BUILD)/app/tunnelslam
 
 # What CI runs of the cross build (.ci/run, after `make test`): every suite
-# but the app's (its surveys are most of the ~20 min the full set takes under
-# qemu), then the native/cross comparison, which runs a whole survey on
-# aarch64.
-CROSS_CI_EXCLUDE ?= ^tslam_(app|devices_survey)_tests:
-cross-ci: cross-build
-	cmake --preset $(PRESET) -B $(NATIVE_BUILD)
-	cmake --build $(NATIVE_BUILD) -j $(JOBS) --target tunnelslam
-	ctest --test-dir $(CROSS_BUILD) --output-on-failure -j $(CROSS_TEST_JOBS) --timeout $(CROSS_TIMEOUT) \
-	  -E '$(CROSS_CI_EXCLUDE)'
-	toolchains/compare-native-cross.sh $(NATIVE_BUILD)/app/tunnelslam $(CROSS_BUILD)/app/tunnelslam
+# but the app's (its surveys are most of the ~17 min the full set takes
+# under qemu), then the native/cross comparison, which runs a whole survey
+# on aarch64.
+cross-ci:
+	$(MAKE) cross-test CROSS_TEST_EXCLUDE='^tslam_(app|devices_survey)_tests:'
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

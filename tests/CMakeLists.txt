@@ -13,7 +13,7 @@ target_compile_definitions(tslam_test_support PRIVATE
   TSLAM_TUNNELSLAM_EXE="$<TARGET_FILE:tunnelslam>"
   TSLAM_TEST_EMULATOR="${tslam_support_emulator}")
 
-# Under qemu-aarch64 the same test runs 5-50x slower (a survey ~50x: the
+# Under qemu-aarch64 the same test runs 5-50x slower (a survey 20-50x: the
 # floating point is emulated): the per-test limit, which overrides ctest
 # --timeout, grows.
 if(CMAKE_CROSSCOMPILING_EMULATOR)

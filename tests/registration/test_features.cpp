@@ -264,11 +264,11 @@ TEST_CASE("an ambiguous coarse match is settled by the dense refinement, or refu
   const auto source = movedScan(yardCloud(2).transformed(T_yard_target.inverse()), P);
   reg::FeatureConfig config;
   config.min_confidence = 1.01;  // every coarse match is "ambiguous"
-  const auto settle = [&](const reg::FeatureConfig& c) {
-    return reg::FeatureRegistration(c).alignFeatures(source, reg::computeFeatures(source, c), target,
-                                                     reg::computeFeatures(target, c));
+  const auto settle = [&](const reg::PreparedCloud& from, const reg::PreparedCloud& to) {
+    return reg::FeatureRegistration(config).alignFeatures(from, reg::computeFeatures(from, config), to,
+                                                          reg::computeFeatures(to, config));
   };
-  const auto settled = settle(config);
+  const auto settled = settle(source, target);
   REQUIRE(settled.coarse.ambiguous);
   INFO(settled.refined.failure);
   REQUIRE(settled.refined.ok());
@@ -282,9 +282,7 @@ TEST_CASE("an ambiguous coarse match is settled by the dense refinement, or refu
   const auto symmetric_target =
       reg::PreparedCloud::build(yardCloud(1, true).transformed(T_yard_target.inverse()), sampling(), {});
   const auto symmetric_source = movedScan(yardCloud(2, true).transformed(T_yard_target.inverse()), P);
-  const auto refused = reg::FeatureRegistration(config).alignFeatures(
-      symmetric_source, reg::computeFeatures(symmetric_source, config), symmetric_target,
-      reg::computeFeatures(symmetric_target, config));
+  const auto refused = settle(symmetric_source, symmetric_target);
   INFO(refused.refined.failure);
   REQUIRE(refused.coarse.ambiguous);
   CHECK_FALSE(refused.refined.ok());
