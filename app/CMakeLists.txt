@@ -17,6 +17,7 @@ tslam_add_module(app
     src/door_detector.cpp
     src/keyframe_selector.cpp
     src/keyframe_store.cpp
+    src/fault_tolerance.cpp
     src/pipeline.cpp
     src/feature_fallback.cpp
     src/loop_closure.cpp

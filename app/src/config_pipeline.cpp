@@ -20,6 +20,10 @@ void describe(ConfigVisitor& v, FaultToleranceConfig& c) {
   v.field("check_ekf_agreement", c.check_ekf_agreement, "(a) drop SMS increments that disagree with the EKF's");
   v.field("max_ekf_disagreement_m", c.max_ekf_disagreement_m, "(a) translation threshold", Range::positive());
   v.field("max_ekf_disagreement_deg", c.max_ekf_disagreement_deg, "(a) rotation threshold", Range::positive());
+  v.field("max_ekf_disagreement_chi2", c.max_ekf_disagreement_chi2,
+          "(a) threshold relative to the step's odometry sigmas (degeneracy.odom_sigma_*): squared Mahalanobis "
+          "distance, 6 dof",
+          Range::positive());
   v.field("remove_floor", c.remove_floor, "(b) remove the floor (RANSAC plane) before matching");
   v.field("range_filter", c.range_filter, "(c) keep only returns between near_m and far_m");
   v.field("near_m", c.near_m, "(c) near limit", Range::atLeast(0));

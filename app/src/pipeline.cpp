@@ -2,8 +2,6 @@
 // of the 14 steps of the method (docs/pipeline.md).
 #include "tslam/app/pipeline.hpp"
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/QR>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -35,14 +33,6 @@ class StopWatch {
   std::chrono::steady_clock::time_point start_;
 };
 
-double rotationAngle(const Eigen::Isometry3d& T) { return Eigen::AngleAxisd(T.rotation()).angle(); }
-
-// Angle between the z axes of two orientations: roll/pitch disagreement.
-double tiltAngle(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b) {
-  const double c = std::clamp(R_a.col(2).dot(R_b.col(2)), -1.0, 1.0);
-  return std::acos(c);
-}
-
 // g2o's rotation error is the quaternion's vector part, half the angle; the
 // registration's tangent uses the full angle.
 Matrix6d tangentToG2o(const Matrix6d& information_tangent) {
@@ -59,26 +49,7 @@ Matrix6d priorInformation(const GuessUncertainty& guess) {
   return information;
 }
 
-// Symmetric, with the round-off of the projections above (eigenvalues of
-// -1e-12 where a direction got no information) clamped to zero.
-Matrix6d positiveSemiDefinite(const Matrix6d& information) {
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(0.5 * (information + information.transpose()));
-  return eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
-}
-
 }  // namespace
-
-const char* toString(SmsVerdict verdict) noexcept {
-  switch (verdict) {
-    case SmsVerdict::accepted: return "accepted";
-    case SmsVerdict::failed: return "failed";
-    case SmsVerdict::ekf_disagreement: return "ekf_disagreement";
-    case SmsVerdict::out_of_plane: return "out_of_plane";
-    case SmsVerdict::low_fitness: return "low_fitness";
-    case SmsVerdict::first_keyframe: return "first_keyframe";
-  }
-  return "unknown";
-}
 
 Eigen::Isometry3d toIsometry(const ExtrinsicConfig& e) {
   if (e.xyz_m.size() != 3 || e.rpy_deg.size() != 3)
@@ -98,8 +69,7 @@ namespace {
 // `attitude` (R = Rz(yaw) Ry(pitch) Rx(roll)).
 Eigen::Isometry3d withTiltOf(const Eigen::Isometry3d& pose, const Eigen::Isometry3d& attitude) {
   const auto yaw = [](const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); };
-  const Eigen::Matrix3d tilt =
-      Eigen::AngleAxisd(-yaw(attitude.linear()), Eigen::Vector3d::UnitZ()) * attitude.linear();
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(-yaw(attitude.linear()), Eigen::Vector3d::UnitZ()) * attitude.linear();
   Eigen::Isometry3d out = pose;
   out.linear() = Eigen::AngleAxisd(yaw(pose.linear()), Eigen::Vector3d::UnitZ()) * tilt;
   return out;
@@ -295,51 +265,14 @@ std::optional<Pipeline::Match> Pipeline::matchFeatures(
 }
 
 SmsVerdict Pipeline::judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const {
-  const auto& ft = setup_.pipeline.fault_tolerance;
-  const auto& r = match.result;
-  if (!r.ok()) return SmsVerdict::failed;
-  // (e) fitness threshold.
-  if (ft.check_fitness && r.fitness < ft.min_fitness) return SmsVerdict::low_fitness;
-  // (d) a ground robot does not tilt on its own: roll/pitch must follow the EKF's.
-  if (ft.check_planar_motion &&
-      tiltAngle(r.T_target_source.linear(), T_prev_cur_ekf.linear()) > ft.max_out_of_plane_deg * kDegToRad)
-    return SmsVerdict::out_of_plane;
-  // (a) agreement with the EKF increment (the feature fallback's gate instead).
-  if (ft.check_ekf_agreement && !match.from_features) {
-    const Eigen::Isometry3d T_diff = T_prev_cur_ekf.inverse() * r.T_target_source;
-    if (T_diff.translation().norm() > ft.max_ekf_disagreement_m ||
-        rotationAngle(T_diff) > ft.max_ekf_disagreement_deg * kDegToRad)
-      return SmsVerdict::ekf_disagreement;
-  }
-  return SmsVerdict::accepted;
+  return judgeSmsIncrement(match.result, T_prev_cur_ekf, match.prior_information, match.from_features,
+                           setup_.pipeline.fault_tolerance);
 }
 
 Matrix6d Pipeline::edgeInformation(const Match& match, bool use_match, const Matrix6d& information_degenerate) const {
   if (!use_match) return tangentToG2o(match.prior_information);
-  const auto& r = match.result;
-  const auto& ft = setup_.pipeline.fault_tolerance;
-  Matrix6d info = r.information;
-  // (f) match quality in the weight.
-  if (ft.fitness_weighting) info *= r.fitness;
-  // ICP's information assumes independent residuals and is far too
-  // confident; no match is trusted beyond edge_sigma_floor_m.
-  const double strongest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(info.topLeftCorner<3, 3>()).eigenvalues()(2);
-  const double ceiling = 1.0 / (ft.edge_sigma_floor_m * ft.edge_sigma_floor_m);
-  if (strongest > ceiling) info *= ceiling / strongest;
-  // Degenerate directions: no information from the match there; the
-  // caller's instead (the EKF increment's for odometry edges, none for a
-  // neighbour, whose guess there is the graph's own estimate).
-  if (setup_.pipeline.degeneracy.handle && r.degenerate()) {
-    Eigen::MatrixXd directions(6, static_cast<Eigen::Index>(r.degenerate_directions.size()));
-    for (std::size_t i = 0; i < r.degenerate_directions.size(); ++i)
-      directions.col(static_cast<Eigen::Index>(i)) = r.degenerate_directions[i];
-    const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(directions).householderQ() *
-                              Eigen::MatrixXd::Identity(6, directions.cols());
-    const Matrix6d in_degenerate = Q * Q.transpose();
-    const Matrix6d constrained = Matrix6d::Identity() - in_degenerate;
-    info = constrained * info * constrained + in_degenerate * information_degenerate * in_degenerate;
-  }
-  return tangentToG2o(positiveSemiDefinite(info));
+  return tangentToG2o(matchInformation(match.result, setup_.pipeline.fault_tolerance, setup_.pipeline.degeneracy.handle,
+                                       information_degenerate));
 }
 
 void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& ekf,
@@ -400,8 +333,8 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   // The start's tilt is the charging station's, which is known: at the first
   // instant the EKF has not yet levelled on gravity (1.5 deg of pitch in the
   // room, which tilted the whole graph: 5 cm of height error).
-  const Eigen::Isometry3d T_world_cur = first ? withTiltOf(record.T_world_robot_ekf, setup_.T_world_start)
-                                              : graph_.estimate(id - 1) * T_prev_cur;
+  const Eigen::Isometry3d T_world_cur =
+      first ? withTiltOf(record.T_world_robot_ekf, setup_.T_world_start) : graph_.estimate(id - 1) * T_prev_cur;
 
   // Step 7: the vertex with its cloud. The first keyframe is the start (charging
   // station), a known pose: step 10 fixes it.

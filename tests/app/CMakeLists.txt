@@ -5,6 +5,7 @@ tslam_add_test_suite(tslam_app_tests
     test_cli_register.cpp
     test_door.cpp
     test_keyframes.cpp
+    test_fault_tolerance.cpp
     test_survey.cpp
     test_feature_fallback.cpp
     test_loop_closure.cpp

@@ -13,6 +13,7 @@
 
 #include "tslam/app/continuous_odometry.hpp"
 #include "tslam/app/door_anchoring.hpp"
+#include "tslam/app/fault_tolerance.hpp"
 #include "tslam/app/feature_fallback.hpp"
 #include "tslam/app/keyframe_selector.hpp"
 #include "tslam/app/keyframe_store.hpp"
@@ -38,10 +39,6 @@ struct PipelineSetup {
   std::vector<KnownDoor> doors;
   std::filesystem::path keyframe_folder;  // where keyframe clouds are kept
 };
-
-// Why an SMS increment was not used (the EKF increment was used instead).
-enum class SmsVerdict { accepted, failed, ekf_disagreement, out_of_plane, low_fitness, first_keyframe };
-const char* toString(SmsVerdict verdict) noexcept;
 
 struct KeyframeRecord {
   graph::VertexId id = 0;

@@ -19,10 +19,15 @@ struct ExtrinsicConfig {
 // The paper's fault-tolerance rules (a)-(g), each switchable.
 struct FaultToleranceConfig {
   // (a) an SMS increment that disagrees with the EKF increment by more than
-  // this is dropped (the EKF increment is used instead).
+  // this is dropped (the EKF increment is used instead)...
   bool check_ekf_agreement = true;
   double max_ekf_disagreement_m = 0.5;
   double max_ekf_disagreement_deg = 5.0;
+  // ...or farther from it than the increment's own uncertainty allows: the
+  // squared Mahalanobis distance (6 dof) under the odometry sigmas of
+  // `degeneracy` for that step. The absolute limits alone let an ICP slide of
+  // 6 cm through on an 8 cm step in a turn, at 5 sigma.
+  double max_ekf_disagreement_chi2 = 22.5;
   // (b) floor removal before matching.
   bool remove_floor = false;
   // (c) range filter (near/far), metres.
