@@ -30,6 +30,9 @@ struct Accumulator {
   double weighted_error = 0.0;    // sum w r^2
   double squared_error = 0.0;     // sum r^2 (unweighted, for the RMSE)
   std::size_t inliers = 0;
+  // Matchable source points with a target point within the correspondence
+  // distance, whatever the metric's checks then made of the pair: the overlap.
+  std::size_t overlapping = 0;
 
   Accumulator& operator+=(const Accumulator& o) {
     H += o.H;
@@ -37,9 +40,15 @@ struct Accumulator {
     weighted_error += o.weighted_error;
     squared_error += o.squared_error;
     inliers += o.inliers;
+    overlapping += o.overlapping;
     return *this;
   }
 };
+
+// The symmetric metric's source planarity check.
+bool matchableSource(const IcpConfig& c, float source_planarity) {
+  return c.metric != IcpMetric::Symmetric || source_planarity >= c.min_source_planarity;
+}
 
 double kernelWeight(const IcpConfig& c, double residual) {
   const double a = std::abs(residual);
@@ -85,6 +94,8 @@ class Linearisation {
     const Eigen::Vector3d p_target = T * p;
     KdTree::Neighbour nb;
     if (!target_.tree().nearestWithin(p_target.cast<float>(), max_sq_, nb)) return;
+    if (!matchableSource(c_, source_.planarity()[i])) return;
+    ++acc.overlapping;
     const Eigen::Vector3d q = target_.positions()[nb.index].cast<double>();
     const Eigen::Vector3d n = target_.normals()[nb.index].cast<double>();
     // The source normal, in the target frame too, read and turned once (zero when unused).
@@ -93,7 +104,7 @@ class Linearisation {
       n_source = source_.normals()[i].cast<double>();
       n_source_target = T.linear() * n_source;
     }
-    if (!compatible(i, nb.index, n, n_source_target)) return;
+    if (!compatible(nb.index, n, n_source_target)) return;
     switch (c_.metric) {
       case IcpMetric::PointToPlane: addPlaneResidual(T, p, p_target, q, n, acc); return;
       case IcpMetric::Symmetric: addSymmetricResidual(T, p, n_source, n_source_target, p_target, q, n, acc); return;
@@ -101,12 +112,10 @@ class Linearisation {
     }
   }
 
-  bool compatible(std::size_t i, std::size_t j, const Eigen::Vector3d& n_target,
-                  const Eigen::Vector3d& n_source_target) const {
+  bool compatible(std::size_t j, const Eigen::Vector3d& n_target, const Eigen::Vector3d& n_source_target) const {
     const bool plane_metric = c_.metric != IcpMetric::PointToPoint;
     if (plane_metric && (n_target.squaredNorm() == 0.0 || target_.planarity()[j] < c_.min_target_planarity))
       return false;
-    if (c_.metric == IcpMetric::Symmetric && source_.planarity()[i] < c_.min_source_planarity) return false;
     if (!needs_source_normal_) return true;
     if (n_source_target.squaredNorm() == 0.0 || n_target.squaredNorm() == 0.0) return false;
     return n_source_target.dot(n_target) >= min_cos_;
@@ -228,13 +237,13 @@ void reportConditioning(const Conditioning& c, RegistrationResult& result) {
 }
 
 // Source points the metric may match at all: with the symmetric metric's
-// source planarity check, the ones that pass it (fitness is the inlier
-// ratio among them, so the check does not read as a poor overlap).
+// source planarity check, the ones that pass it. The fitness is the overlap
+// among them, so neither that check nor the target's reads as a poor overlap.
 std::size_t matchableSourcePoints(const IcpConfig& c, const PreparedCloud& source) {
   if (c.metric != IcpMetric::Symmetric || c.min_source_planarity <= 0.0) return source.size();
   const auto& planarity = source.planarity();
   return static_cast<std::size_t>(
-      std::count_if(planarity.begin(), planarity.end(), [&](float p) { return p >= c.min_source_planarity; }));
+      std::count_if(planarity.begin(), planarity.end(), [&](float p) { return matchableSource(c, p); }));
 }
 
 std::string tooSmall(const char* which, std::size_t n, int min_points) {
@@ -290,7 +299,7 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
   }
   result.T_target_source = T;
   result.inliers = acc.inliers;
-  result.fitness = static_cast<double>(acc.inliers) /
+  result.fitness = static_cast<double>(acc.overlapping) /
                    static_cast<double>(std::max<std::size_t>(matchableSourcePoints(config_, source), 1));
   result.rmse_m = acc.inliers > 0 ? std::sqrt(acc.squared_error / static_cast<double>(acc.inliers)) : 0.0;
   result.hessian = acc.H;

@@ -204,6 +204,27 @@ TEST_CASE("the symmetric metric skips source points less planar than min_source_
   CHECK(e_kept.rotation_deg < 1e-3);
 }
 
+TEST_CASE("fitness is the overlap: the target planarity check drops pairs, not overlap") {
+  const auto cloud = corridorWithCable(true);
+  reg::IcpConfig config;
+  config.metric = reg::IcpMetric::Symmetric;
+  config.min_target_planarity = 0.5;
+  const auto r = reg::IcpRegistration(config).align(cloud, cloud, Eigen::Isometry3d::Identity());
+  REQUIRE(r.ok());
+  INFO(r.inliers << " inliers of " << cloud.size() << " points, fitness " << r.fitness);
+  // The cable's points find their own (non-planar) targets: no residual, but overlap.
+  CHECK(r.inliers + 801 <= cloud.size());
+  CHECK(r.fitness > 0.999);
+  // Moved half its length along itself, half the corridor overlaps (plus the
+  // 0.5 m correspondence reach: 10.5 of 20 m).
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation().x() = 10.0;
+  config.max_iterations = 1;
+  const auto half = reg::IcpRegistration(config).align(cloud, cloud, far);
+  CHECK(half.fitness > 0.5);
+  CHECK(half.fitness < 0.6);
+}
+
 TEST_CASE("min_source_planarity does not change the point-to-plane metric") {
   const auto source = corridorWithCable(true), target = corridorWithCable(false);
   reg::IcpConfig config;

@@ -31,8 +31,11 @@ struct RegistrationResult {
   Eigen::Isometry3d T_target_source = Eigen::Isometry3d::Identity();
   bool converged = false;  // a convergence criterion was met before the iteration cap
   int iterations = 0;
-  double fitness = 0.0;  // inlier correspondences / source points, in [0, 1]
-  double rmse_m = 0.0;   // RMS of the inlier residuals (point-to-plane or point-to-point)
+  // The overlap: source points with a target point within the correspondence
+  // distance / source points (those the metric may match), in [0, 1]. Inliers
+  // are the pairs that also passed the metric's checks (planarity, normals).
+  double fitness = 0.0;
+  double rmse_m = 0.0;  // RMS of the inlier residuals (point-to-plane or point-to-point)
   std::size_t inliers = 0;
   // Gauss-Newton Hessian J^T W J of the data term alone (no prior) at the
   // solution, in the tangent convention above.
