@@ -31,7 +31,8 @@ void describe(ConfigVisitor& v, FaultToleranceConfig& c) {
   v.field("check_planar_motion", c.check_planar_motion, "(d) drop SMS increments that tilt unlike the EKF's");
   v.field("max_out_of_plane_deg", c.max_out_of_plane_deg, "(d) tilt threshold", Range::positive());
   v.field("check_fitness", c.check_fitness, "(e) drop matches whose fitness is below min_fitness");
-  v.field("min_fitness", c.min_fitness, "(e) fitness (inlier ratio) threshold", Range::between(0, 1));
+  v.field("min_fitness", c.min_fitness, "(e) fitness (overlap: source points with a target within reach) threshold",
+          Range::between(0, 1));
   v.field("fitness_weighting", c.fitness_weighting, "(f) scale edge information by the match fitness");
   v.field("edge_sigma_floor_m", c.edge_sigma_floor_m, "no match is trusted to better than this", Range::positive());
   v.field("spline_smoothing", c.spline_smoothing,
@@ -142,6 +143,8 @@ void describe(ConfigVisitor& v, PipelineConfig& c) {
             [&] { describe(v, c.loop_closure); });
   v.field("optimise_every_keyframes", c.optimisation.every_keyframes,
           "incremental optimisation every N keyframes (and at each anchor)", Range::atLeast(1));
+  v.field("calibrate_odometry_scale", c.calibrate_odometry_scale,
+          "scale the EKF increments by the graph's path length over the EKF's, measured at each door anchor");
   v.field("gravity_prior", c.gravity_prior, "tie each keyframe's roll/pitch to the EKF's (which sees gravity)");
   v.field("gravity_prior_sigma_floor_deg", c.gravity_prior_sigma_floor_deg,
           "the roll/pitch prior is never tighter than this", Range::positive());

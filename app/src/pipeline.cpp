@@ -18,6 +18,8 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 // Pending clouds are processed anyway once this many wait for EKF data (a
 // source without IMU/encoders must not stall the pipeline).
 constexpr std::size_t kMaxPendingClouds = 8;
+// Wheel radii are known to well within this (relative).
+constexpr double kMaxOdometryScaleError = 0.05;
 
 class StopWatch {
  public:
@@ -286,9 +288,13 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   record.ekf_covariance = ekf.covariance;
 
   // Step 2: frame change: the EKF increment since the last keyframe (on its
-  // continuous path), applied onto the SMS pose.
-  const Eigen::Isometry3d T_prev_cur_ekf = T_motion_previous_.inverse() * T_motion_robot;
+  // continuous path), its length calibrated by the anchors so far, applied
+  // onto the SMS pose.
+  Eigen::Isometry3d T_prev_cur_ekf = T_motion_previous_.inverse() * T_motion_robot;
   T_motion_previous_ = T_motion_robot;
+  record.odometry_distance_m =
+      first ? 0.0 : keyframes_.back().odometry_distance_m + T_prev_cur_ekf.translation().norm();
+  T_prev_cur_ekf.translation() *= stats_.odometry_scale;
   record.distance_m = first ? 0.0 : keyframes_.back().distance_m + T_prev_cur_ekf.translation().norm();
   record.distance_since_anchor_m =
       first ? 0.0 : keyframes_.back().distance_since_anchor_m + T_prev_cur_ekf.translation().norm();
@@ -394,6 +400,7 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   // positions; otherwise just index it.
   if (anchored || closed_distant_loop) {
     optimise(setup_.graph.batch);
+    if (anchored) calibrateOdometryScale(id);
   } else if (++keyframes_since_optimisation_ >= setup_.pipeline.optimisation.every_keyframes) {
     optimise(setup_.graph.incremental);
   } else {
@@ -407,6 +414,20 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
 // matching's do (a tiny tilt per match grows into metres of height over a
 // kilometre). Each keyframe gets the EKF's roll/pitch as a prior with the
 // EKF's own uncertainty; position and heading get none.
+// The EKF increments' scale from the anchored graph: its path length since the
+// start over the EKF's own. A ratio off by more than kMaxOdometryScaleError is
+// not a wheel calibration (a wrong anchor, a long slip): it is not applied.
+void Pipeline::calibrateOdometryScale(graph::VertexId anchored) {
+  if (!setup_.pipeline.calibrate_odometry_scale) return;
+  const double odometry_m = keyframes_[static_cast<std::size_t>(anchored)].odometry_distance_m;
+  if (odometry_m <= 0.0) return;
+  double graph_m = 0.0;
+  for (graph::VertexId i = 1; i <= anchored; ++i)
+    graph_m += (graph_.estimate(i).translation() - graph_.estimate(i - 1).translation()).norm();
+  const double scale = graph_m / odometry_m;
+  if (std::abs(scale - 1.0) <= kMaxOdometryScaleError) stats_.odometry_scale = scale;
+}
+
 void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
                                const Matrix6d& ekf_covariance) {
   const double floor_rad = setup_.pipeline.gravity_prior_sigma_floor_deg * kDegToRad;

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -297,6 +298,7 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
               {"rejected_out_of_plane", p.sms_rejected_plane},
               {"rejected_low_fitness", p.sms_rejected_fitness},
               {"degenerate_matches", p.degenerate_matches}};
+  j["odometry_scale"] = p.odometry_scale;
   j["neighbours"] = {
       {"attempts", p.neighbour_attempts}, {"edges", p.neighbour_edges}, {"rejected", p.neighbour_rejected}};
   j["feature_fallback"] = {{"tries", p.feature_fallback.tries},
@@ -352,6 +354,9 @@ std::string formatSummary(const SurveySummary& s) {
   o << "  SMS rejected    " << s.pipeline.sms_rejected_failed << " failed, " << s.pipeline.sms_rejected_ekf
     << " EKF disagreement, " << s.pipeline.sms_rejected_plane << " out of plane, " << s.pipeline.sms_rejected_fitness
     << " low fitness; " << s.pipeline.degenerate_matches << " degenerate\n";
+  char scale[32];
+  std::snprintf(scale, sizeof scale, "%.5f", s.pipeline.odometry_scale);
+  o << "  odometry scale  " << scale << " (from the door anchors; 1: none yet)\n";
   o << "  processing      " << s.processing_s << " s (x" << s.realtime_factor << " real time); source " << s.source_s
     << " s\n";
   const auto& t = s.timing;

@@ -46,7 +46,8 @@ struct KeyframeRecord {
   Eigen::Isometry3d T_world_robot_ekf = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_world_robot_sms = Eigen::Isometry3d::Identity();
   Matrix6d ekf_covariance = Matrix6d::Zero();
-  double distance_m = 0.0;  // travelled since the start (EKF)
+  double distance_m = 0.0;           // travelled since the start (EKF, scaled by the odometry scale)
+  double odometry_distance_m = 0.0;  // the same on the EKF's own, unscaled increments
   // Travelled since the start or the last door anchor; after a loop closure at
   // most the earlier keyframe's (it is tied to it).
   double distance_since_anchor_m = 0.0;
@@ -72,6 +73,7 @@ struct PipelineStats {
   std::uint64_t clouds_without_pose = 0;  // dropped: the EKF had no pose at their time
   std::uint64_t sms_rejected_failed = 0, sms_rejected_ekf = 0, sms_rejected_plane = 0, sms_rejected_fitness = 0;
   std::uint64_t degenerate_matches = 0;
+  double odometry_scale = 1.0;  // the anchors' calibration of the EKF increments (1: none yet)
   std::uint64_t neighbour_attempts = 0, neighbour_edges = 0, neighbour_rejected = 0, loop_closures = 0;
   std::uint64_t optimisations = 0;
   FeatureFallbackStats feature_fallback;
@@ -142,6 +144,7 @@ class Pipeline {
                                      const GuessUncertainty& guess, bool poor_guess);
   SmsVerdict judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const;
   Matrix6d edgeInformation(const Match& match, bool use_match, const Matrix6d& information_degenerate) const;
+  void calibrateOdometryScale(graph::VertexId anchored);
   void addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance);
   // Returns the loop closures among the neighbour edges it added.
   int matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud);

@@ -39,7 +39,8 @@ struct FaultToleranceConfig {
   // is dropped.
   bool check_planar_motion = true;
   double max_out_of_plane_deg = 2.0;
-  // (e) matches with fitness (inlier ratio) below this are dropped.
+  // (e) matches with fitness (the overlap, RegistrationResult::fitness) below
+  // this are dropped.
   bool check_fitness = true;
   double min_fitness = 0.3;
   // (f) the edge information is the ICP information scaled by the fitness.
@@ -184,6 +185,11 @@ struct PipelineConfig {
   LoopClosureConfig loop_closure;
   OptimisationConfig optimisation;
   // Each keyframe's roll/pitch tied to the EKF's (which sees gravity).
+  // Scale the EKF increments by the odometry scale the door anchors measure:
+  // the graph's path length since the start over the EKF's, at each anchor.
+  // Along a featureless tunnel ICP cannot see the axis, so the wheels' scale
+  // error (the simulator's 0.5 % per wheel) is what drifts past the last door.
+  bool calibrate_odometry_scale = true;
   bool gravity_prior = true;
   double gravity_prior_sigma_floor_deg = 0.1;
   std::size_t cloud_cache = 64;  // keyframe clouds kept in memory; the rest on disk
