@@ -106,8 +106,10 @@ CheckResult checkClock(std::chrono::system_clock::time_point now, const std::str
 
 std::vector<CheckResult> checkDevices(const hal::MessageSource& source, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
+  // Two messages, not one: a device that speaks once and then drops off the
+  // bus looked healthy to a poll that fell between the two events.
   const auto delivering = [](const hal::StreamHealth& s) {
-    return s.health.state == hal::HealthState::ok && s.health.messages > 0;
+    return s.health.state == hal::HealthState::ok && s.health.messages >= 2;
   };
   std::vector<hal::StreamHealth> health = source.health();
   while (!std::all_of(health.begin(), health.end(), delivering) && std::chrono::steady_clock::now() < deadline) {
