@@ -55,9 +55,10 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
   CHECK(s.doors_anchored >= 1);
   CHECK(s.doors.missed == 0);
   REQUIRE(s.error);
-  // Measured here on this stretch: EKF rms 1.06 m, SMS 1.39 m, GGO 0.14 m
-  // (max 0.29 m); before keyframe clouds merged the scans since the last
-  // keyframe it was GGO 0.64 m. The issue's floors (0.20 m rms, 0.50 m max)
+  // Measured here on this stretch: EKF rms 1.06 m, SMS 1.39 m, GGO 0.060 m
+  // (max 0.118 m; 0.14 / 0.29 m before the anchors calibrated the odometry
+  // scale, 0.64 m rms before keyframe clouds merged the scans since the last
+  // keyframe). The issue's floors (0.20 m rms, 0.50 m max)
   // hold here; over the full ring they do not yet (docs/benchmarks.md).
   CHECK(s.error->at("ggo").rms_m < 0.20);
   CHECK(s.error->at("ggo").max_m < 0.50);
