@@ -43,8 +43,6 @@ const char* toString(SmsVerdict verdict) noexcept {
   return "unknown";
 }
 
-double rotationAngle(const Eigen::Isometry3d& T) { return Eigen::AngleAxisd(T.rotation()).angle(); }
-
 SmsVerdict judgeSmsIncrement(const registration::RegistrationResult& result, const Eigen::Isometry3d& T_prev_cur_ekf,
                              const Matrix6d& odometry_information, bool from_features,
                              const FaultToleranceConfig& config) {
@@ -59,9 +57,9 @@ SmsVerdict judgeSmsIncrement(const registration::RegistrationResult& result, con
   // increment's own uncertainty (a 0.5 m limit says nothing on an 8 cm step).
   if (config.check_ekf_agreement && !from_features) {
     const Eigen::Isometry3d T_diff = T_prev_cur_ekf.inverse() * result.T_target_source;
-    const registration::Vector6d e = registration::logSE3(T_diff);
+    const registration::Vector6d e = registration::logSE3(T_diff);  // its rotation part is the rotation vector
     if (T_diff.translation().norm() > config.max_ekf_disagreement_m ||
-        rotationAngle(T_diff) > config.max_ekf_disagreement_deg * kDegToRad ||
+        e.tail<3>().norm() > config.max_ekf_disagreement_deg * kDegToRad ||
         e.dot(odometry_information * e) > config.max_ekf_disagreement_chi2)
       return SmsVerdict::ekf_disagreement;
   }

@@ -9,6 +9,7 @@
 #include "tslam/app/door_detector.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
 #include "tslam/registration/filters.hpp"
+#include "tslam/registration/se3.hpp"
 
 namespace tslam::app {
 
@@ -292,12 +293,14 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   // onto the SMS pose.
   Eigen::Isometry3d T_prev_cur_ekf = T_motion_previous_.inverse() * T_motion_robot;
   T_motion_previous_ = T_motion_robot;
-  record.odometry_distance_m =
-      first ? 0.0 : keyframes_.back().odometry_distance_m + T_prev_cur_ekf.translation().norm();
+  const double odometry_step_m = T_prev_cur_ekf.translation().norm();
   T_prev_cur_ekf.translation() *= stats_.odometry_scale;
-  record.distance_m = first ? 0.0 : keyframes_.back().distance_m + T_prev_cur_ekf.translation().norm();
-  record.distance_since_anchor_m =
-      first ? 0.0 : keyframes_.back().distance_since_anchor_m + T_prev_cur_ekf.translation().norm();
+  const double step_m = T_prev_cur_ekf.translation().norm();
+  if (!first) {
+    record.odometry_distance_m = keyframes_.back().odometry_distance_m + odometry_step_m;
+    record.distance_m = keyframes_.back().distance_m + step_m;
+    record.distance_since_anchor_m = keyframes_.back().distance_since_anchor_m + step_m;
+  }
 
   // Steps 3-4: acquire the cloud, deskewed, in the robot frame (calibrated
   // extrinsic), with the scans since the previous keyframe.
@@ -316,7 +319,6 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   if (!first) {
     {
       StopWatch watch(timing_.sms_ms);
-      const double step_m = T_prev_cur_ekf.translation().norm();
       sms = matchGuarded(id, *prepared, id - 1, *previous_cloud_, T_prev_cur_ekf, step_m,
                          odometryUncertainty(setup_.pipeline.degeneracy, step_m),
                          [&](const Match& m) { return judgeSms(m, T_prev_cur_ekf) == SmsVerdict::accepted; });
@@ -410,10 +412,6 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   // Step 14 (log results) is the results writer's, over keyframes() and graph().
 }
 
-// The IMU sees gravity, so the EKF's roll and pitch do not drift; scan
-// matching's do (a tiny tilt per match grows into metres of height over a
-// kilometre). Each keyframe gets the EKF's roll/pitch as a prior with the
-// EKF's own uncertainty; position and heading get none.
 // The EKF increments' scale from the anchored graph: its path length since the
 // start over the EKF's own. A ratio off by more than kMaxOdometryScaleError is
 // not a wheel calibration (a wrong anchor, a long slip): it is not applied.
@@ -428,6 +426,10 @@ void Pipeline::calibrateOdometryScale(graph::VertexId anchored) {
   if (std::abs(scale - 1.0) <= kMaxOdometryScaleError) stats_.odometry_scale = scale;
 }
 
+// The IMU sees gravity, so the EKF's roll and pitch do not drift; scan
+// matching's do (a tiny tilt per match grows into metres of height over a
+// kilometre). Each keyframe gets the EKF's roll/pitch as a prior with the
+// EKF's own uncertainty; position and heading get none.
 void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
                                const Matrix6d& ekf_covariance) {
   const double floor_rad = setup_.pipeline.gravity_prior_sigma_floor_deg * kDegToRad;
@@ -465,10 +467,10 @@ int Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const re
     // The feature fallback's gate replaces the correction limits.
     const auto acceptable = [&](const Match& m) {
       const auto& r = m.result;
-      const Eigen::Isometry3d correction = guess.inverse() * r.T_target_source;
+      const registration::PoseError correction = registration::poseError(r.T_target_source, guess);
       return r.ok() && r.fitness >= limits.min_fitness &&
-             (m.from_features || (correction.translation().norm() <= limits.max_correction_m &&
-                                  rotationAngle(correction) <= limits.max_correction_deg * kDegToRad));
+             (m.from_features || (correction.translation_m <= limits.max_correction_m &&
+                                  correction.rotation_deg <= limits.max_correction_deg));
     };
     const Match match = matchGuarded(id, *cloud, neighbour.id, *target, guess, std::abs(path_m),
                                      odometryUncertainty(setup_.pipeline.degeneracy, drift_path_m), acceptable);

@@ -90,11 +90,11 @@ class Linearisation {
 
  private:
   void addPoint(const Eigen::Isometry3d& T, std::size_t i, Accumulator& acc) const {
+    if (!matchableSource(c_, source_.planarity()[i])) return;  // no query for a point it may not match
     const Eigen::Vector3d p = source_.positions()[i].cast<double>();
     const Eigen::Vector3d p_target = T * p;
     KdTree::Neighbour nb;
     if (!target_.tree().nearestWithin(p_target.cast<float>(), max_sq_, nb)) return;
-    if (!matchableSource(c_, source_.planarity()[i])) return;
     ++acc.overlapping;
     const Eigen::Vector3d q = target_.positions()[nb.index].cast<double>();
     const Eigen::Vector3d n = target_.normals()[nb.index].cast<double>();

@@ -2,11 +2,11 @@
 // hundred metres with a section door. The full-ring figures are benchmarks.
 #include <catch2/catch.hpp>
 #include <filesystem>
-#include <sstream>
 #include <string>
 
 #include "test_support.hpp"
 #include "tslam/app/evaluation.hpp"
+#include "tslam/app/export/run_folder.hpp"
 #include "tslam/app/survey.hpp"
 #include "tslam/registration/cloud_io.hpp"
 
@@ -32,14 +32,22 @@ double pathLength(const eval::Trajectory& trajectory, tslam::hal::Time t) {
   return length;
 }
 
-// The stamp of the last keyframe anchored at a door (keyframes.csv: t is the
-// second column, door_id the last).
+// The stamp of the last keyframe anchored at a door.
 tslam::hal::Time lastAnchorStamp(const std::filesystem::path& keyframes_csv) {
-  std::istringstream in(tslam::test::readFile(keyframes_csv));
-  std::string line, stamp;
-  while (std::getline(in, line))
-    if (!line.empty() && line.back() != ',' && line.rfind("id,", 0) != 0) stamp = line.substr(line.find(',') + 1);
-  return tslam::hal::timeFromSeconds(std::stod(stamp.substr(0, stamp.find(','))));
+  double t_s = 0.0;
+  for (const auto& k : exports::readKeyframes(keyframes_csv))
+    if (!k.door_id.empty()) t_s = k.t_s;
+  return tslam::hal::timeFromSeconds(t_s);
+}
+
+// The room's 4-lane zig-zag back to the start, 31.6 m, with the given cloud source.
+Config room(const std::string& cloud_source) {
+  Config config;
+  config.sim.world = "room";
+  config.sim.duration_s = 80.0;
+  config.pipeline.cloud_source = cloud_source;
+  config.sim.camera.enabled = cloud_source == "camera";  // with the camera, VO in the EKF as well
+  return config;
 }
 
 }  // namespace
@@ -87,13 +95,9 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
 
 TEST_CASE("in the room the graph starts level at the charging station and the zig-zag returns within 5 cm") {
   tslam::test::TempDir dir;
-  Config config;
-  config.sim.world = "room";
-  config.sim.duration_s = 80.0;  // the 4-lane zig-zag back to the start, 31.6 m
-  config.sim.camera.enabled = false;
   SurveyOptions options;
   options.out_dir = dir.path();
-  const SurveySummary s = runSimulatedSurvey(config, options);
+  const SurveySummary s = runSimulatedSurvey(room("lidar"), options);
   INFO(formatSummary(s));
   REQUIRE(s.error);
   // The start vertex has the station's tilt, not the EKF's first, unlevelled
@@ -114,13 +118,9 @@ TEST_CASE("in the room the graph starts level at the charging station and the zi
 
 TEST_CASE("in the room with the RGB-D camera as the cloud source, ICP's slides in the U-turns do not enter the graph") {
   tslam::test::TempDir dir;
-  Config config;
-  config.sim.world = "room";
-  config.sim.duration_s = 80.0;
-  config.pipeline.cloud_source = "camera";  // VO in the EKF as well
   SurveyOptions options;
   options.out_dir = dir.path();
-  const SurveySummary s = runSimulatedSurvey(config, options);
+  const SurveySummary s = runSimulatedSurvey(room("camera"), options);
   INFO(formatSummary(s));
   REQUIRE(s.error);
   // On 8 cm steps in the U-turns ICP slid 5-6 cm along a wall, inside the

@@ -15,9 +15,6 @@ namespace tslam::app {
 enum class SmsVerdict { accepted, failed, ekf_disagreement, out_of_plane, low_fitness, first_keyframe };
 const char* toString(SmsVerdict verdict) noexcept;
 
-// The rotation angle of T (radians).
-double rotationAngle(const Eigen::Isometry3d& T);
-
 // Rules (e), (d) and (a), in that order, on the SMS match `result` against the
 // EKF increment over the same step. `odometry_information` is that
 // increment's information (tangent convention: translation, rotation in

@@ -184,12 +184,12 @@ struct PipelineConfig {
   FeatureFallbackConfig feature_fallback;
   LoopClosureConfig loop_closure;
   OptimisationConfig optimisation;
-  // Each keyframe's roll/pitch tied to the EKF's (which sees gravity).
   // Scale the EKF increments by the odometry scale the door anchors measure:
   // the graph's path length since the start over the EKF's, at each anchor.
   // Along a featureless tunnel ICP cannot see the axis, so the wheels' scale
   // error (the simulator's 0.5 % per wheel) is what drifts past the last door.
   bool calibrate_odometry_scale = true;
+  // Each keyframe's roll/pitch tied to the EKF's (which sees gravity).
   bool gravity_prior = true;
   double gravity_prior_sigma_floor_deg = 0.1;
   std::size_t cloud_cache = 64;  // keyframe clouds kept in memory; the rest on disk
