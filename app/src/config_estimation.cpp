@@ -1,4 +1,6 @@
 // The `estimation` section: wheel kinematics, the EKF and visual odometry.
+#include <array>
+
 #include "tslam/app/config.hpp"
 
 namespace tslam::app {
@@ -82,6 +84,10 @@ void describe(ConfigVisitor& v, est::EkfConfig& c) {
   v.field("camera_xyz_rpy_robot", c.camera_xyz_rpy_robot, 6,
           "camera pose on the robot T_robot_camera: x, y, z (m), roll, pitch, yaw (rad)");
   v.field("vo_covariance_scale", c.vo_covariance_scale, "multiplies the visual-odometry covariance", Range::positive());
+  v.section("vo_fuse", "which components of VO's mean body twist (robot frame) the filter fuses", [&] {
+    static constexpr std::array<const char*, 6> kNames{"vx", "vy", "vz", "wx", "wy", "wz"};
+    for (std::size_t i = 0; i < kNames.size(); ++i) v.field(kNames[i], c.vo_fuse[i], "fuse this component");
+  });
   v.field("vo_bias_translation_sigma", c.vo_bias_translation_sigma,
           "initial doubt on VO's translation bias per metre driven forward (relative; 0 with its walk: no bias)",
           Range::atLeast(0));

@@ -193,6 +193,7 @@ struct Ekf::Impl {
   EkfConfig config;
   Eigen::Matrix3d R_robot_imu;
   Eigen::Isometry3d T_robot_camera;
+  std::vector<int> vo_fused_rows;       // config.vo_fuse's true entries
   State start;                          // the state before the first measurement, stamp unset
   std::optional<State> base;            // posterior just before the oldest kept entry
   std::optional<hal::Time> start_time;  // stamp of the first measurement
@@ -208,6 +209,8 @@ struct Ekf::Impl {
     const auto& rpy = config.imu_rpy_robot_rad;
     R_robot_imu = rpy.size() == 3 ? rotationFromRpy(rpy[0], rpy[1], rpy[2]) : Eigen::Matrix3d::Identity();
     T_robot_camera = poseFromXyzRpy(config.camera_xyz_rpy_robot);
+    for (int row = 0; row < 6; ++row)
+      if (config.vo_fuse[static_cast<std::size_t>(row)]) vo_fused_rows.push_back(row);
     start.p = T_odom_robot_start.translation();
     start.R = T_odom_robot_start.linear();
     start.P = MatrixNd::Zero();
@@ -357,6 +360,7 @@ struct Ekf::Impl {
   // Differential VO: Log(T_r1_r2) / dt is the mean body twist (v, w) plus
   // VO's own bias per metre times the forward speed.
   UpdateResult updateVo(State& s, const VoIncrement& m) const {
+    if (vo_fused_rows.empty()) return rejection(Outcome::skipped, "vo: no twist component fused (vo_fuse)");
     const double dt = hal::toSeconds(m.stamp - m.stamp_from);
     const Eigen::Isometry3d T_r1_r2 = T_robot_camera * m.T_from_to_camera * T_robot_camera.inverse();
     const Matrix6d Ad = adjointSE3(T_robot_camera);
@@ -370,7 +374,13 @@ struct Ekf::Impl {
     Vector6d predicted;
     predicted << s.v, s.w;
     predicted += s.vb * s.v.x();
-    return kalmanUpdate<6>(s, Vector6d(twist - predicted), H, noise, config.vo.gate_chi2);
+    const Vector6d residual = twist - predicted;
+    if (vo_fused_rows.size() == 6) return kalmanUpdate<6>(s, residual, H, noise, config.vo.gate_chi2);
+    using Rows = Eigen::Matrix<double, Eigen::Dynamic, 1>;
+    using RowsByState = Eigen::Matrix<double, Eigen::Dynamic, kN>;
+    using RowsByRows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic>;
+    return kalmanUpdate<Eigen::Dynamic>(s, Rows(residual(vo_fused_rows)), RowsByState(H(vo_fused_rows, Eigen::all)),
+                                        RowsByRows(noise(vo_fused_rows, vo_fused_rows)), config.vo.gate_chi2);
   }
 
   // Differential odometry pose, as VO but already in the robot frame. The

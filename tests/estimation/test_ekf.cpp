@@ -369,6 +369,7 @@ TEST_CASE("EKF with VO bias states stays consistent on biased VO; a white VO mod
   // contradict VO's scale and direction.
   config.wheel_scale_sigma = config.wheel_lateral_sigma = 0.0025;
   config.wheel_yaw_sigma_rad_m = 0.005;
+  config.vo_fuse.fill(true);  // the yaw bias is the one a white model is most overconfident in
   const double with_bias_states = meanNeesWithBiasedVo(config);
   config.vo_bias_translation_sigma = config.vo_bias_rotation_sigma_rad_m = 0.0;
   config.vo_bias_translation_walk = config.vo_bias_rotation_walk_rad_m = 0.0;
@@ -376,4 +377,51 @@ TEST_CASE("EKF with VO bias states stays consistent on biased VO; a white VO mod
   INFO("mean NEES with VO bias states " << with_bias_states << ", white VO " << white);
   CHECK(with_bias_states < 14.449);  // chi-square(6) 95 % upper bound
   CHECK(white > 3 * 14.449);
+}
+
+namespace {
+
+// Final pose of wheel + IMU + VO over 60 s of the circle, VO with a yaw-rate
+// bias of `vo_yaw_bias_rad_m` per metre driven.
+PoseEstimate finalPoseWithVoYawBias(const EkfConfig& config, double vo_yaw_bias_rad_m) {
+  const Truth truth = circleTruth();
+  const double t_end = 60.0;
+  const Stream s = synthesize(truth, t_end, 7);
+  Vector6d bias_per_m = Vector6d::Zero();
+  bias_per_m(5) = vo_yaw_bias_rad_m;
+  const std::vector<VoIncrement> vo = biasedVo(truth, config, bias_per_m, t_end, 8);
+  Ekf ekf(config);
+  std::size_t w = 0, v = 0;
+  for (const auto& imu : s.imu) {
+    while (w < s.wheel.size() && s.wheel[w].stamp <= imu.stamp) ekf.addWheel(s.wheel[w++]);
+    while (v < vo.size() && vo[v].stamp <= imu.stamp) REQUIRE(ekf.addVo(vo[v++]).outcome == Outcome::accepted);
+    ekf.addImu(imu);
+  }
+  return *ekf.latest();
+}
+
+}  // namespace
+
+TEST_CASE("EKF fuses only the VO twist components vo_fuse selects") {
+  EkfConfig config = testConfig();
+  config.vo_bias_translation_sigma = config.vo_bias_rotation_sigma_rad_m = 0.0;  // white VO: its yaw pulls hardest
+  config.vo_bias_translation_walk = config.vo_bias_rotation_walk_rad_m = 0.0;
+  config.vo_fuse.fill(true);
+  const double bias_rad_m = 0.003;  // 0.17 deg per metre
+  auto yawGap = [&] {
+    const Eigen::Isometry3d unbiased = finalPoseWithVoYawBias(config, 0.0).T_odom_robot;
+    const Eigen::Isometry3d biased = finalPoseWithVoYawBias(config, bias_rad_m).T_odom_robot;
+    return std::abs(logSO3(unbiased.linear().transpose() * biased.linear()).z());
+  };
+  const double fused = yawGap();
+  config.vo_fuse = {true, true, true, true, true, false};
+  const double dropped = yawGap();
+  INFO("final yaw moved by VO's yaw bias: " << fused << " rad fused, " << dropped << " rad with wz dropped");
+  CHECK(fused > 0.01);
+  CHECK(dropped < 1e-4);
+  config.vo_fuse.fill(false);
+  const Truth truth = circleTruth();
+  Ekf ekf(config);
+  const VoIncrement vo = biasedVo(truth, config, Vector6d::Zero(), 0.1, 1).front();
+  CHECK_THAT(ekf.addVo(vo).reason, Contains("no twist component fused"));
 }

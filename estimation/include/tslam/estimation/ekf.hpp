@@ -117,6 +117,15 @@ struct EkfConfig {
   // forward (camera z = robot x, camera x = -robot y, camera y = -robot z).
   std::vector<double> camera_xyz_rpy_robot{0.35, 0.0, 0.55, -1.5707963267948966, 0.0, -1.5707963267948966};
   double vo_covariance_scale = 1.0;  // multiplies the VO covariance (trust knob)
+  // Which components of VO's mean body twist (vx, vy, vz, wx, wy, wz in the
+  // robot frame) the filter fuses, as robot_localization's per-sensor
+  // booleans; the others are dropped from the update (their rows, not just
+  // their weight). The gate applies to the fused rows. Yaw rate is not fused
+  // by default: VO's yaw error is correlated over tens of metres along PnP's
+  // rotation-translation ambiguity, which the bias states cannot hold, and
+  // over a long run it misleads the gyro bias (docs/benchmarks.md,
+  // Estimation, session 10).
+  std::array<bool, 6> vo_fuse{true, true, true, true, true, false};
   // VO bias per metre driven forward, (translation, rotation): VO measures
   // the mean twist (v, w) + vo_bias * vx. Initial sigmas, and a random walk
   // per square root of the distance driven (the bias follows the scene).
