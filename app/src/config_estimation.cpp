@@ -35,6 +35,9 @@ void describe(ConfigVisitor& v, est::KinematicsConfig& c) {
           "velocity sigma added, in units of the twist error one slipping wheel makes", Range::atLeast(0));
   v.field("slip_correlation_s", c.slip_correlation_s,
           "how long a slip's error persists (the sigma is scaled to cover it as a bias)", Range::positive());
+  v.field(
+      "correct_slip_speed", c.correct_slip_speed,
+      "a slipping wheel over-spins: correct the forward speed by the error that makes (all wheels turning one way)");
   v.field("max_interval_s", c.max_interval_s, "longer encoder gaps restart the differencing", Range::positive());
 }
 

@@ -1,3 +1,4 @@
+#include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
@@ -73,6 +74,39 @@ TEST_CASE("mecanum: one wheel spinning faster is slip, and raises the covariance
   CHECK(slip.velocity->slip_residual_m_s == Approx(10 * kSpeedPerTick));  // 40 / 4 ticks
   CHECK(slip.velocity->covariance(0, 0) > 4 * ok.velocity->covariance(0, 0));
   CHECK(slip.velocity->covariance(5, 5) > 4 * ok.velocity->covariance(5, 5));
+}
+
+TEST_CASE("a slipping wheel's extra turn is taken out of the forward speed, whichever wheel it is") {
+  for (const Platform platform : {Platform::mecanum, Platform::differential}) {
+    for (std::size_t wheel = 0; wheel < 4; ++wheel) {
+      INFO(toString(platform) << ", wheel " << wheel);
+      KinematicsConfig config = geometry(platform);
+      std::array<std::int64_t, 4> forward{200, 200, 200, 200}, backward{-200, -200, -200, -200};
+      forward[wheel] = 240;  // 20 % over-spin
+      backward[wheel] = -240;
+      for (const bool correct : {true, false}) {
+        config.correct_slip_speed = correct;
+        WheelOdometry odo(config);
+        odo.update(ticks(0.0, {0, 0, 0, 0}));
+        const auto ahead = odo.update(ticks(0.1, {forward[0], forward[1], forward[2], forward[3]}));
+        odo.update(ticks(0.2, {0, 0, 0, 0}));  // back to where it started
+        const auto reverse = odo.update(ticks(0.3, {backward[0], backward[1], backward[2], backward[3]}));
+        REQUIRE(ahead.velocity);
+        REQUIRE(reverse.velocity);
+        REQUIRE(ahead.velocity->slipping);
+        const double uncorrected = 210 * kSpeedPerTick;  // a quarter of the over-spin, either platform
+        CHECK(ahead.velocity->v_robot.x() == Approx(correct ? 200 * kSpeedPerTick : uncorrected));
+        CHECK(reverse.velocity->v_robot.x() == Approx(correct ? -200 * kSpeedPerTick : -uncorrected));
+      }
+    }
+  }
+  // Turning on the spot, wheels turn both ways: which way the slip went is unknown.
+  WheelOdometry odo(geometry(Platform::mecanum));
+  odo.update(ticks(0.0, {0, 0, 0, 0}));
+  const auto turning = odo.update(ticks(0.1, {-240, 200, -200, 200}));
+  REQUIRE(turning.velocity);
+  CHECK(turning.velocity->slipping);
+  CHECK(turning.velocity->v_robot.x() == Approx(-10 * kSpeedPerTick));  // the least-squares solution, untouched
 }
 
 TEST_CASE("a slip's yaw-rate sigmas integrate to the heading error it makes, not a tenth of it") {

@@ -11,7 +11,8 @@
 // Slip: whenever the wheels over-determine the motion (mecanum: 4 speeds for
 // 3 degrees of freedom; skid steer: two wheels per side) the part of the wheel
 // speeds no rigid motion explains is the slip residual; it raises the
-// measurement covariance, so the filter leans on the other sensors.
+// measurement covariance, so the filter leans on the other sensors, and
+// corrects the forward speed (correct_slip_speed).
 #include <Eigen/Core>
 #include <optional>
 #include <string>
@@ -49,6 +50,14 @@ struct KinematicsConfig {
   double slip_threshold_m_s = 0.02;
   double slip_sigma_gain = 1.0;
   double slip_correlation_s = 1.0;
+  // A slipping wheel spins faster than it rolls (traction lost under drive
+  // torque). One over-spinning wheel puts the same forward-speed error into
+  // the solution whichever wheel it is (slipTwistError), so while all wheels
+  // turn the same way a slipping interval's vx is corrected by it. Its
+  // sideways speed and yaw rate depend on which wheel slips and are left to
+  // the raised covariance. (A wheel locked under braking would under-spin:
+  // this correction then doubles its error; turn it off on such a platform.)
+  bool correct_slip_speed = true;
   // Intervals longer than this are not turned into a velocity (a gap in the
   // encoder stream, not a mean speed).
   double max_interval_s = 0.5;
