@@ -179,12 +179,13 @@ void traceRow(std::ostream& out, const Combination& k, double t_s, double driven
   out << k.name << ',' << t_s << ',' << driven_m << ',' << speed_m_s << ',' << d_robot.x() << ',' << d_robot.y() << ','
       << std::sqrt(pose->covariance(1, 1)) << ',' << yaw_err << ',' << std::sqrt(pose->covariance(5, 5)) * 180.0 / kPi
       << ',' << nees << ',' << bg.z() << ',' << std::sqrt(P(14, 14)) << ',' << true_gyro_bias.z() << ',' << c.z() << ','
-      << std::sqrt(P(20, 20)) << ',' << vb(4) << ',' << vb(5) << ',' << std::sqrt(P(26, 26)) << '\n';
+      << std::sqrt(P(20, 20)) << ',' << vb(4) << ',' << vb(5) << ',' << std::sqrt(P(26, 26)) << ',' << c.x() << ','
+      << std::sqrt(P(18, 18)) << '\n';
 }
 constexpr const char* kTraceHeader =
     "combination,t_s,driven_m,speed_m_s,along_err_m,lateral_err_m,lateral_sigma_m,yaw_err_deg,yaw_sigma_deg,nees,"
     "gyro_bias_z,gyro_bias_z_sigma,true_gyro_bias_z,wheel_yaw_per_m,wheel_yaw_per_m_sigma,vo_pitch_bias_per_m,"
-    "vo_yaw_bias_per_m,vo_yaw_bias_per_m_sigma\n";
+    "vo_yaw_bias_per_m,vo_yaw_bias_per_m_sigma,wheel_scale,wheel_scale_sigma\n";
 
 void recordCheckpoint(Combination& k, std::size_t i, const Eigen::Isometry3d& T_world_robot) {
   const auto pose = k.odometry.ekf().latest();
