@@ -335,6 +335,20 @@ std::vector<VoIncrement> biasedVo(const Truth& truth, const EkfConfig& config, c
   return out;
 }
 
+// Feeds wheel, VO and IMU messages in stamp order; after_imu(t) runs after
+// each IMU sample. Returns how many VO increments were accepted.
+template <typename AfterImu>
+std::size_t feedWithVo(Ekf& ekf, const Stream& s, const std::vector<VoIncrement>& vo, AfterImu after_imu) {
+  std::size_t w = 0, v = 0, accepted = 0;
+  for (const auto& imu : s.imu) {
+    while (w < s.wheel.size() && s.wheel[w].stamp <= imu.stamp) ekf.addWheel(s.wheel[w++]);
+    while (v < vo.size() && vo[v].stamp <= imu.stamp) accepted += ekf.addVo(vo[v++]).outcome == Outcome::accepted;
+    ekf.addImu(imu);
+    after_imu(hal::toSeconds(imu.stamp));
+  }
+  return accepted;
+}
+
 // Mean pose NEES at 1 Hz after 10 s of wheel, IMU and biased VO (200 m).
 double meanNeesWithBiasedVo(const EkfConfig& config) {
   const Truth truth = circleTruth();
@@ -345,19 +359,14 @@ double meanNeesWithBiasedVo(const EkfConfig& config) {
   bias_per_m << -0.01, 0.01, -0.01, 0.0, -0.002, 0.006;
   const std::vector<VoIncrement> vo = biasedVo(truth, config, bias_per_m, t_end, 8);
   Ekf ekf(config);
-  std::size_t w = 0, v = 0;
   double sum = 0;
   int samples = 0;
-  for (const auto& imu : s.imu) {
-    while (w < s.wheel.size() && s.wheel[w].stamp <= imu.stamp) ekf.addWheel(s.wheel[w++]);
-    while (v < vo.size() && vo[v].stamp <= imu.stamp) ekf.addVo(vo[v++]);
-    ekf.addImu(imu);
-    const double t = hal::toSeconds(imu.stamp);
+  feedWithVo(ekf, s, vo, [&](double t) {
     if (t > 10.0 && std::abs(t - std::round(t)) < 1e-6) {
       sum += nees(*ekf.latest(), truth.T_odom_robot(t));
       ++samples;
     }
-  }
+  });
   return sum / samples;
 }
 
@@ -389,14 +398,10 @@ PoseEstimate finalPoseWithVoYawBias(const EkfConfig& config, double vo_yaw_bias_
   const Stream s = synthesize(truth, t_end, 7);
   Vector6d bias_per_m = Vector6d::Zero();
   bias_per_m(5) = vo_yaw_bias_rad_m;
-  const std::vector<VoIncrement> vo = biasedVo(truth, config, bias_per_m, t_end, 8);
+  // Ending one frame early: every increment is fed before the last IMU sample.
+  const std::vector<VoIncrement> vo = biasedVo(truth, config, bias_per_m, t_end - 0.1, 8);
   Ekf ekf(config);
-  std::size_t w = 0, v = 0;
-  for (const auto& imu : s.imu) {
-    while (w < s.wheel.size() && s.wheel[w].stamp <= imu.stamp) ekf.addWheel(s.wheel[w++]);
-    while (v < vo.size() && vo[v].stamp <= imu.stamp) REQUIRE(ekf.addVo(vo[v++]).outcome == Outcome::accepted);
-    ekf.addImu(imu);
-  }
+  REQUIRE(feedWithVo(ekf, s, vo, [](double) {}) == vo.size());  // none gated: the gap is the fusion's, not the gate's
   return *ekf.latest();
 }
 
