@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -354,9 +353,8 @@ std::string formatSummary(const SurveySummary& s) {
   o << "  SMS rejected    " << s.pipeline.sms_rejected_failed << " failed, " << s.pipeline.sms_rejected_ekf
     << " EKF disagreement, " << s.pipeline.sms_rejected_plane << " out of plane, " << s.pipeline.sms_rejected_fitness
     << " low fitness; " << s.pipeline.degenerate_matches << " degenerate\n";
-  char scale[32];
-  std::snprintf(scale, sizeof scale, "%.5f", s.pipeline.odometry_scale);
-  o << "  odometry scale  " << scale << " (from the door anchors; 1: none yet)\n";
+  o << "  odometry scale  " << std::setprecision(5) << s.pipeline.odometry_scale << std::setprecision(2)
+    << " (from the door anchors; 1: none yet)\n";
   o << "  processing      " << s.processing_s << " s (x" << s.realtime_factor << " real time); source " << s.source_s
     << " s\n";
   const auto& t = s.timing;

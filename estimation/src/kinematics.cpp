@@ -71,8 +71,8 @@ namespace {
 // The forward-speed error of one wheel over-spinning, signed as the wheels
 // turn; 0 unless all of them turn the same way (otherwise the sign of the
 // slipping wheel's error is unknown).
-double overSpinSpeedError(const KinematicsConfig& c, const PlanarTwist& t, const Eigen::VectorXd& rim_speeds) {
-  const double error = slipTwistError(c, t.slip_residual_m_s).speed_m_s;
+double overSpinSpeedError(const KinematicsConfig& c, double slip_residual_m_s, const Eigen::VectorXd& rim_speeds) {
+  const double error = slipTwistError(c, slip_residual_m_s).speed_m_s;
   if ((rim_speeds.array() > 0.0).all()) return error;
   if ((rim_speeds.array() < 0.0).all()) return -error;
   return 0.0;
@@ -144,7 +144,8 @@ WheelOdometryResult WheelOdometry::update(const hal::EncoderTicks& ticks) {
   v.slip_residual_m_s = twist.slip_residual_m_s;
   v.slipping = twist.slip_residual_m_s > config_.slip_threshold_m_s;
   v.covariance = velocityCovariance(config_, twist, v.slipping, dt);
-  if (v.slipping && config_.correct_slip_speed) v.v_robot.x() -= overSpinSpeedError(config_, twist, rim_speeds);
+  if (v.slipping && config_.correct_slip_speed)
+    v.v_robot.x() -= overSpinSpeedError(config_, twist.slip_residual_m_s, rim_speeds);
   result.velocity = v;
   return result;
 }

@@ -50,21 +50,26 @@ Config room(const std::string& cloud_source) {
   return config;
 }
 
+// Runs the simulated survey of `config` with its outputs in `dir`.
+SurveySummary surveyInto(const Config& config, const tslam::test::TempDir& dir) {
+  SurveyOptions options;
+  options.out_dir = dir.path();
+  return runSimulatedSurvey(config, options);
+}
+
 }  // namespace
 
 TEST_CASE("a short simulated survey anchors at its doors and the graph beats both open chains") {
   tslam::test::TempDir dir;
-  SurveyOptions options;
-  options.out_dir = dir.path();
-  const SurveySummary s = runSimulatedSurvey(shortRing(), options);
+  const SurveySummary s = surveyInto(shortRing(), dir);
   INFO(formatSummary(s));
   CHECK(s.distance_m > 150.0);
   CHECK(s.keyframes > 50);
   CHECK(s.doors_anchored >= 1);
   CHECK(s.doors.missed == 0);
   REQUIRE(s.error);
-  // Measured here on this stretch: EKF rms 1.06 m, SMS 1.39 m, GGO 0.060 m
-  // (max 0.118 m; 0.14 / 0.29 m before the anchors calibrated the odometry
+  // Measured here on this stretch: EKF rms 1.10 m, SMS 4.36 m, GGO 0.060 m
+  // (max 0.120 m; 0.14 / 0.29 m before the anchors calibrated the odometry
   // scale, 0.64 m rms before keyframe clouds merged the scans since the last
   // keyframe). The issue's floors (0.20 m rms, 0.50 m max)
   // hold here; over the full ring they do not yet (docs/benchmarks.md).
@@ -95,9 +100,7 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
 
 TEST_CASE("in the room the graph starts level at the charging station and the zig-zag returns within 5 cm") {
   tslam::test::TempDir dir;
-  SurveyOptions options;
-  options.out_dir = dir.path();
-  const SurveySummary s = runSimulatedSurvey(room("lidar"), options);
+  const SurveySummary s = surveyInto(room("lidar"), dir);
   INFO(formatSummary(s));
   REQUIRE(s.error);
   // The start vertex has the station's tilt, not the EKF's first, unlevelled
@@ -118,16 +121,15 @@ TEST_CASE("in the room the graph starts level at the charging station and the zi
 
 TEST_CASE("in the room with the RGB-D camera as the cloud source, ICP's slides in the U-turns do not enter the graph") {
   tslam::test::TempDir dir;
-  SurveyOptions options;
-  options.out_dir = dir.path();
-  const SurveySummary s = runSimulatedSurvey(room("camera"), options);
+  const SurveySummary s = surveyInto(room("camera"), dir);
   INFO(formatSummary(s));
   REQUIRE(s.error);
   // On 8 cm steps in the U-turns ICP slid 5-6 cm along a wall, inside the
   // 0.5 m limit of rule (a); the chi-square gate on the EKF increment's own
   // sigmas drops those (measured: 12 of 137). Without it the graph was
   // worse than the EKF: GGO 0.197 / 0.327 m against EKF 0.090 / 0.170 m;
-  // with it 0.059 / 0.110 m. The issue's floor (0.10 m max) is not yet met.
+  // with it 0.059 / 0.110 m, and 0.064 / 0.116 m (EKF 0.092 / 0.199 m) since
+  // VO's yaw rate is not fused. The issue's floor (0.10 m max) is not yet met.
   CHECK(s.pipeline.sms_rejected_ekf > 0);
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
   CHECK(s.error->at("ggo").max_m < 0.15);
@@ -157,9 +159,7 @@ TEST_CASE("a keyframe cloud merges the scans taken since the previous keyframe")
     Config config = shortRing();
     config.sim.duration_s = 8.0;
     config.pipeline.accumulate_scans = accumulate_scans;
-    SurveyOptions options;
-    options.out_dir = dir.path();
-    runSimulatedSurvey(config, options);
+    surveyInto(config, dir);
     // Keyframe 3 is taken while cruising, ~7 scans after keyframe 2.
     return tslam::registration::readCloud(dir / "keyframes" / "kf_000003.ply").cloud.size();
   };
