@@ -119,20 +119,21 @@ TEST_CASE("in the room the graph starts level at the charging station and the zi
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
 }
 
-TEST_CASE("in the room with the RGB-D camera as the cloud source, ICP's slides in the U-turns do not enter the graph") {
+TEST_CASE("in the room with the RGB-D camera as the cloud source, the zig-zag returns within 10 cm") {
   tslam::test::TempDir dir;
   const SurveySummary s = surveyInto(room("camera"), dir);
   INFO(formatSummary(s));
   REQUIRE(s.error);
-  // On 8 cm steps in the U-turns ICP slid 5-6 cm along a wall, inside the
-  // 0.5 m limit of rule (a); the chi-square gate on the EKF increment's own
-  // sigmas drops those (measured: 12 of 137). Without it the graph was
-  // worse than the EKF: GGO 0.197 / 0.327 m against EKF 0.090 / 0.170 m;
-  // with it 0.059 / 0.110 m, and 0.064 / 0.116 m (EKF 0.092 / 0.199 m) since
-  // VO's yaw rate is not fused. The issue's floor (0.10 m max) is not yet met.
-  CHECK(s.pipeline.sms_rejected_ekf > 0);
+  // The camera sees a 65 deg wedge of the room, so two views of a U-turn
+  // overlap in part. Source points past the target's view were matched to
+  // the next wall round a corner and pulled the match along it (ICP slid
+  // 5-6 cm; rule (a)'s chi-square gate dropped 12 of 137 increments; GGO
+  // 0.064 / 0.116 m). With the normal-angle check and every 2nd depth pixel
+  // none of those slides is left (0 dropped): GGO 0.031 / 0.057 m here, max
+  // at most 0.092 m over seeds 1-12.
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
-  CHECK(s.error->at("ggo").max_m < 0.15);
+  CHECK(s.error->at("ggo").rms_m < s.error->at("sms").rms_m);
+  CHECK(s.error->at("ggo").max_m < 0.10);  // the issue's floor
 }
 
 TEST_CASE("a stop request ends the survey cleanly with its outputs written") {

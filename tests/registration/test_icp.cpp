@@ -306,3 +306,59 @@ TEST_CASE("the real KITTI pair registers from the identity within 3 cm and 0.5 d
   requireClose(result.T_target_source, Eigen::Isometry3d(m), 0.03, 0.5);
   CHECK_FALSE(result.degenerate());
 }
+
+namespace {
+
+// What a camera with a 60 deg horizontal field of view sees of the room:
+// the room scan cropped to +-30 deg about the sensor's x axis.
+reg::PointCloud cameraView(const Eigen::Isometry3d& T_world_sensor, std::uint64_t seed) {
+  reg::synthetic::ScanConfig config;
+  config.spacing_m = 0.05;
+  config.noise_m = 0.003;
+  config.seed = seed;
+  const reg::PointCloud all = reg::synthetic::roomScan({5, 5, 2.5}, T_world_sensor, config);
+  const float half_view = std::tan(static_cast<float>(M_PI) / 6.0f);
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const Eigen::Vector3f& p = all.positions[i];
+    if (p.x() > 0.0f && std::abs(p.y()) < half_view * p.x()) kept.push_back(i);
+  }
+  return all.select(kept);
+}
+
+}  // namespace
+
+// The target looks into a corner of the room; the source has turned 20 deg
+// further. Source points of one wall beyond the target's view find their
+// nearest target points on the other wall round the corner, within the
+// correspondence reach, and pull the match along that wall.
+TEST_CASE("with partial overlap at a corner, the normal-angle check drops the pairs across it") {
+  reg::SamplingConfig sampling;
+  sampling.voxel_m = 0.15;
+  const Eigen::Isometry3d T_target_source(Eigen::Translation3d(0.05, 0.02, 0.0) *
+                                          Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+  double worst_unchecked_m = 0.0, worst_checked_m = 0.0;
+  for (const double heading_deg : {35.0, 40.0, 45.0, 50.0, 55.0})
+    for (const std::uint64_t seed : {1, 3, 5}) {
+      const Eigen::Isometry3d T_world_target(Eigen::Translation3d(-0.8, 0.5, 0.55) *
+                                             Eigen::AngleAxisd(heading_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+      const auto target = reg::PreparedCloud::build(cameraView(T_world_target, seed), sampling, {});
+      const auto source =
+          reg::PreparedCloud::build(cameraView(T_world_target * T_target_source, seed + 1), sampling, {});
+      const auto error_m = [&](double max_normal_angle_deg) {
+        reg::IcpConfig config;
+        config.metric = reg::IcpMetric::Symmetric;
+        config.max_correspondence_distance_m = 0.5;
+        config.max_normal_angle_deg = max_normal_angle_deg;
+        const auto r = reg::IcpRegistration(config).align(source, target, Eigen::Isometry3d::Identity());
+        REQUIRE(r.ok());
+        return reg::poseError(r.T_target_source, T_target_source).translation_m;
+      };
+      worst_unchecked_m = std::max(worst_unchecked_m, error_m(180.0));
+      worst_checked_m = std::max(worst_checked_m, error_m(30.0));
+    }
+  INFO("worst translation error: no check " << worst_unchecked_m << " m, 30 deg check " << worst_checked_m << " m");
+  // Measured: 0.433 m (at a 40 deg heading) against 0.028 m.
+  CHECK(worst_unchecked_m > 0.2);
+  CHECK(worst_checked_m < 0.04);
+}

@@ -169,7 +169,11 @@ struct PipelineConfig {
   bool deskew = true;  // undo motion during the LIDAR sweep with the EKF poses
   ExtrinsicConfig lidar_extrinsic{{0.25, 0.0, 0.75}, {0.0, 0.0, -90.0}};
   ExtrinsicConfig camera_extrinsic{{0.35, 0.0, 0.55}, {-90.0, 0.0, -90.0}};
-  int camera_pixel_stride = 4;  // back-project every Nth pixel of the depth image
+  // Back-project every Nth pixel of the depth image; the voxel sampling then
+  // picks one per voxel from these candidates. RGB-D room, seeds 1-6: stride
+  // 4 -> 2 took the mean GGO max from 0.077 to 0.061 m (worst 0.098 ->
+  // 0.092 m), at no measurable cost in processing time.
+  int camera_pixel_stride = 2;
   // A keyframe's LIDAR cloud merges its own scan with up to this many - 1
   // scans taken since the previous keyframe, placed by the EKF increments.
   // A single VLP-16 sweep is 16 rings: far from the sensor the rings are
