@@ -113,6 +113,7 @@ Pipeline::Pipeline(PipelineSetup setup)
       doors_(setup_.doors, setup_.pipeline.doors) {
   if (setup_.pipeline.feature_fallback.enabled)
     fallback_.emplace(setup_.pipeline.feature_fallback, setup_.registration.features, setup_.registration.icp);
+  applyOdometryScale(setup_.odometry_scale_before);
 }
 
 Pipeline::~Pipeline() = default;
@@ -413,8 +414,7 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
 }
 
 // The EKF increments' scale from the anchored graph: its path length since the
-// start over the EKF's own. A ratio off by more than kMaxOdometryScaleError is
-// not a wheel calibration (a wrong anchor, a long slip): it is not applied.
+// start (and before it, a resumed survey's) over the EKF's own.
 void Pipeline::calibrateOdometryScale(graph::VertexId anchored) {
   if (!setup_.pipeline.calibrate_odometry_scale) return;
   const double odometry_m = keyframes_[static_cast<std::size_t>(anchored)].odometry_distance_m;
@@ -422,8 +422,17 @@ void Pipeline::calibrateOdometryScale(graph::VertexId anchored) {
   double graph_m = 0.0;
   for (graph::VertexId i = 1; i <= anchored; ++i)
     graph_m += (graph_.estimate(i).translation() - graph_.estimate(i - 1).translation()).norm();
-  const double scale = graph_m / odometry_m;
-  if (std::abs(scale - 1.0) <= kMaxOdometryScaleError) stats_.odometry_scale = scale;
+  const OdometryScaleSums& before = setup_.odometry_scale_before;
+  applyOdometryScale({before.graph_m + graph_m, before.odometry_m + odometry_m});
+}
+
+// A ratio off by more than kMaxOdometryScaleError is not a wheel calibration
+// (a wrong anchor, a long slip): it is not applied.
+void Pipeline::applyOdometryScale(const OdometryScaleSums& sums) {
+  if (!setup_.pipeline.calibrate_odometry_scale || sums.odometry_m <= 0.0) return;
+  if (std::abs(sums.scale() - 1.0) > kMaxOdometryScaleError) return;
+  odometry_scale_sums_ = sums;
+  stats_.odometry_scale = sums.scale();
 }
 
 // The IMU sees gravity, so the EKF's roll and pitch do not drift; scan

@@ -46,6 +46,7 @@ void writeCheckpoint(const fs::path& path, const Checkpoint& c) {
   j["keyframes"] = c.keyframes;
   j["distance_m"] = c.distance_m;
   j["last_door"] = c.last_door;
+  j["odometry_scale"] = {{"graph_m", c.odometry_scale.graph_m}, {"odometry_m", c.odometry_scale.odometry_m}};
   j["complete"] = c.complete;
   const fs::path tmp = path.string() + ".tmp";
   {
@@ -81,6 +82,14 @@ std::optional<Checkpoint> readCheckpoint(const fs::path& path) {
   c.keyframes = field<std::size_t>(j, "keyframes", path);
   c.distance_m = field<double>(j, "distance_m", path);
   c.last_door = field<std::string>(j, "last_door", path);
+  // A checkpoint from before the scale was kept has none: the segment starts at 1, as it did then.
+  if (j.contains("odometry_scale")) {
+    const auto scale = field<nlohmann::json>(j, "odometry_scale", path);
+    c.odometry_scale = {field<double>(scale, "graph_m", path), field<double>(scale, "odometry_m", path)};
+    if (!std::isfinite(c.odometry_scale.graph_m) || !std::isfinite(c.odometry_scale.odometry_m) ||
+        c.odometry_scale.graph_m < 0.0 || c.odometry_scale.odometry_m < 0.0)
+      throw CheckpointError(path.string() + ": field 'odometry_scale': path sums must be finite and >= 0");
+  }
   c.complete = field<bool>(j, "complete", path);
   return c;
 }

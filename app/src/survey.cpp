@@ -148,6 +148,7 @@ Checkpoint checkpointOf(const Pipeline& pipeline, int segment, double distance_b
   Checkpoint c;
   c.segment = segment;
   c.keyframes = pipeline.keyframes().size();
+  c.odometry_scale = pipeline.odometryScaleSums();
   if (pipeline.keyframes().empty()) return c;
   const auto& last = pipeline.keyframes().back();
   c.stamp = last.stamp;
@@ -193,6 +194,7 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   setup.T_world_start = options.resume ? options.resume->T_world_robot : input.T_world_start;
   setup.doors = input.doors;
   setup.keyframe_folder = options.out_dir / "keyframes";
+  if (options.resume) setup.odometry_scale_before = options.resume->odometry_scale;
   Pipeline pipeline(std::move(setup));
   const int segment = options.resume ? options.resume->segment + 1 : 0;
   const double distance_before_m = options.resume ? options.resume->distance_m : 0.0;

@@ -422,6 +422,7 @@ TEST_CASE("checkpoint: written and read back exactly, malformed files are named 
   c.keyframes = 77;
   c.distance_m = 512.5;
   c.last_door = "door-3";
+  c.odometry_scale = {1204.75, 1200.0};
   writeCheckpoint(checkpointPath(dir.path()), c);
   const auto back = readCheckpoint(checkpointPath(dir.path()));
   REQUIRE(back);
@@ -430,12 +431,21 @@ TEST_CASE("checkpoint: written and read back exactly, malformed files are named 
   CHECK(back->T_world_robot.isApprox(c.T_world_robot, 1e-12));
   CHECK(back->keyframes == 77);
   CHECK(back->last_door == "door-3");
+  CHECK(back->odometry_scale.graph_m == 1204.75);
+  CHECK(back->odometry_scale.odometry_m == 1200.0);
   CHECK_FALSE(back->complete);
   CHECK_FALSE(std::filesystem::exists(dir / "resume.json.tmp"));
 
   CHECK_FALSE(readCheckpoint(dir / "absent.json"));
   tslam::test::writeFile(dir / "bad.json", "{\"segment\": 1}");
   CHECK_THROWS_WITH(readCheckpoint(dir / "bad.json"), Catch::Contains("bad.json") && Catch::Contains("stamp_ns"));
+  tslam::test::writeFile(
+      dir / "negative.json",
+      "{\"segment\": 1, \"stamp_ns\": 5, \"T_world_robot\": {\"x\": 0, \"y\": 0, \"z\": 0, \"qw\": 1, "
+      "\"qx\": 0, \"qy\": 0, \"qz\": 0}, \"keyframes\": 1, \"distance_m\": 1, \"last_door\": \"\", "
+      "\"complete\": false, \"odometry_scale\": {\"graph_m\": -1, \"odometry_m\": 1}}");
+  CHECK_THROWS_WITH(readCheckpoint(dir / "negative.json"),
+                    Catch::Contains("negative.json") && Catch::Contains("odometry_scale"));
   tslam::test::writeFile(dir / "cut.json", "{\"segment\": 1, \"stamp");
   CHECK_THROWS_WITH(readCheckpoint(dir / "cut.json"), Catch::Contains("not JSON"));
 }

@@ -243,6 +243,10 @@ TEST_CASE("service run: --resume continues an interrupted survey from its checkp
   REQUIRE(checkpoint);
   CHECK(checkpoint->complete);
   checkpoint->complete = false;
+  // As if the first segment had been anchored at doors: the resumed one
+  // starts from that calibration, not from 1 (8 + 6 s reach no door).
+  CHECK(checkpoint->odometry_scale.odometry_m == 0.0);
+  checkpoint->odometry_scale = {1004.0, 1000.0};
   app::writeCheckpoint(app::checkpointPath(out), *checkpoint);
   const auto first_ggo = app::eval::readTumTrajectory(out / "trajectory_ggo.tum");
 
@@ -256,6 +260,8 @@ TEST_CASE("service run: --resume continues an interrupted survey from its checkp
   CHECK_THAT(log, Catch::Contains("resuming segment 0"));
   CHECK_THAT(log, Catch::Contains("(resumed, segment 1)"));
   CHECK(readJson(out / "summary.json")["segment"] == 1);
+  CHECK(readJson(out / "summary.json")["odometry_scale"].get<double>() == Approx(1.004));
+  CHECK(app::readCheckpoint(app::checkpointPath(out))->odometry_scale.graph_m == 1004.0);
   CHECK(fs::exists(out / "segments" / "0" / "trajectory_ggo.tum"));
   const auto resumed = app::eval::readTumTrajectory(out / "trajectory_ggo.tum");
   REQUIRE(resumed.size() >= 3);

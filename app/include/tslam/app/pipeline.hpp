@@ -18,6 +18,7 @@
 #include "tslam/app/keyframe_selector.hpp"
 #include "tslam/app/keyframe_store.hpp"
 #include "tslam/app/loop_closure.hpp"
+#include "tslam/app/odometry_scale.hpp"
 #include "tslam/app/pipeline_config.hpp"
 #include "tslam/estimation/odometry.hpp"
 #include "tslam/graph/graph_config.hpp"
@@ -37,7 +38,8 @@ struct PipelineSetup {
   graph::GraphConfig graph;
   Eigen::Isometry3d T_world_start = Eigen::Isometry3d::Identity();  // the charging station: a fixed vertex
   std::vector<KnownDoor> doors;
-  std::filesystem::path keyframe_folder;  // where keyframe clouds are kept
+  std::filesystem::path keyframe_folder;    // where keyframe clouds are kept
+  OdometryScaleSums odometry_scale_before;  // a resumed survey's calibration so far (none: start at 1)
 };
 
 struct KeyframeRecord {
@@ -94,6 +96,7 @@ class Pipeline {
   const std::vector<KeyframeRecord>& keyframes() const noexcept { return keyframes_; }
   const std::vector<hal::RadiationReading>& radiation() const noexcept { return radiation_; }
   PipelineStats stats() const;  // the feature fallback's counts read from it
+  const OdometryScaleSums& odometryScaleSums() const noexcept { return odometry_scale_sums_; }
   const DoorStats& doorStats() const noexcept { return doors_.stats(); }
   const StageTiming& timing() const noexcept { return timing_; }
   const estimation::Odometry& odometry() const noexcept { return odometry_; }
@@ -145,6 +148,7 @@ class Pipeline {
   SmsVerdict judgeSms(const Match& match, const Eigen::Isometry3d& T_prev_cur_ekf) const;
   Matrix6d edgeInformation(const Match& match, bool use_match, const Matrix6d& information_degenerate) const;
   void calibrateOdometryScale(graph::VertexId anchored);
+  void applyOdometryScale(const OdometryScaleSums& sums);
   void addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance);
   // Returns the loop closures among the neighbour edges it added.
   int matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud);
@@ -184,6 +188,7 @@ class Pipeline {
   int keyframes_since_optimisation_ = 0;
   graph::VertexId next_loop_search_ = 0;  // no distant loop search before this keyframe
   PipelineStats stats_;
+  OdometryScaleSums odometry_scale_sums_;  // at the last calibration, over all segments
   StageTiming timing_;
 };
 

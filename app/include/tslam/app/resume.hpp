@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "tslam/app/odometry_scale.hpp"
 #include "tslam/hal/time.hpp"
 
 namespace tslam::app {
@@ -20,9 +21,10 @@ struct Checkpoint {
   hal::Time stamp{};                                                // the last keyframe's stamp
   Eigen::Isometry3d T_world_robot = Eigen::Isometry3d::Identity();  // its optimised pose (GGO)
   std::size_t keyframes = 0;                                        // in this segment so far
-  double distance_m = 0.0;  // travelled since the survey's start, over all segments
-  std::string last_door;    // the last door anchored (any segment), empty if none
-  bool complete = false;    // the segment ended normally (source exhausted or a clean stop)
+  double distance_m = 0.0;           // travelled since the survey's start, over all segments
+  std::string last_door;             // the last door anchored (any segment), empty if none
+  OdometryScaleSums odometry_scale;  // the anchors' calibration so far (any segment)
+  bool complete = false;             // the segment ended normally (source exhausted or a clean stop)
 };
 
 class CheckpointError : public std::runtime_error {
