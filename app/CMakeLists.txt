@@ -49,6 +49,7 @@ tslam_add_module(app
 
 add_executable(tunnelslam
   src/main.cpp
+  src/cli_checks.cpp
   src/cmd_bench.cpp
   src/cmd_bench_estimation.cpp
   src/cmd_calibrate.cpp

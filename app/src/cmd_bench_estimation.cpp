@@ -641,10 +641,10 @@ void addBenchEstimationCommand(CLI::App& bench) {
   auto opt = std::make_shared<BenchOptions>();
   cmd->add_flag("--json", opt->json, "print the figures as JSON");
   cmd->add_option("--distance", opt->distance_m, "stop after this many metres (default: the full ring)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--vo-distance", opt->vo_distance_m,
                   "stop the wheel+IMU+VO pass (the one rendering the camera) after this many metres")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--camera-rate", opt->camera_rate_hz, "simulated camera (and VO) rate in Hz")
       ->check(CLI::Range(0.5, 30.0));
   cmd->add_option("--config", opt->config_file,

@@ -712,9 +712,8 @@ void addCalibrateCommand(CLI::App& app) {
   h->add_option("--sensor-poses", he->sensor_poses, "sensor poses instead of clouds (TUM)")->type_name("FILE");
   h->add_option("--sensor", he->sensor, "which extrinsic: lidar | camera")->check(CLI::IsMember({"lidar", "camera"}));
   h->add_option("--config", he->config, "configuration: the current extrinsic and the registration section");
-  h->add_option("--min-pair-m", he->gap.min_m, "a pair spans at least this much reference motion...")
-      ->check(CLI::PositiveNumber);
-  h->add_option("--min-pair-deg", he->gap.min_deg, "...or this much rotation")->check(CLI::PositiveNumber);
+  h->add_option("--min-pair-m", he->gap.min_m, "a pair spans at least this much reference motion...")->check(kPositive);
+  h->add_option("--min-pair-deg", he->gap.min_deg, "...or this much rotation")->check(kPositive);
   h->add_option("--merge", he->merge,
                 "clouds merged into each match target (the pair's first cloud and the ones before it)")
       ->check(CLI::Range(1, 100));
@@ -722,16 +721,14 @@ void addCalibrateCommand(CLI::App& app) {
       ->check(CLI::Range(1, 10));
   addMatchingOptions(*h, he->matching);
   h->add_option("--voxel", he->voxel_m, "cloud voxel size, metres (overrides registration.sampling.voxel_m)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   h->add_option("--min-fitness", he->min_fitness, "matches below this fitness are rejected")
       ->check(CLI::Range(0.0, 1.0));
-  h->add_option("--pair-sigma-m", he->solver.pair_sigma_m, "expected translation error of one pair")
-      ->check(CLI::PositiveNumber);
-  h->add_option("--pair-sigma-deg", he->solver.pair_sigma_deg, "expected rotation error of one pair")
-      ->check(CLI::PositiveNumber);
+  h->add_option("--pair-sigma-m", he->solver.pair_sigma_m, "expected translation error of one pair")->check(kPositive);
+  h->add_option("--pair-sigma-deg", he->solver.pair_sigma_deg, "expected rotation error of one pair")->check(kPositive);
   h->add_option("--kernel", he->kernel, "robust kernel: huber | cauchy | none")
       ->check(CLI::IsMember({"huber", "cauchy", "none"}));
-  h->add_option("--min-pairs", he->solver.min_pairs, "usable pairs needed")->check(CLI::PositiveNumber);
+  h->add_option("--min-pairs", he->solver.min_pairs, "usable pairs needed")->check(kPositive);
   h->add_option("--out", he->out, "also write the output to this file");
   h->callback([he] { runHandEye(*he); });
 
@@ -748,7 +745,7 @@ void addCalibrateCommand(CLI::App& app) {
                 "sensor origin = circle centre + this along sensor z, metres");
   t->add_option("--sensor-radius", tr->model.sensor.circle_radius_m, "expected sensor circle radius, metres (check)");
   t->add_option("--max-rms", tr->model.max_fit_rms_m, "a feature fitting worse than this is an error, metres")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   t->add_option("--out", tr->out, "also write the output to this file");
   t->callback([tr] { runTracker(*tr); });
 }
@@ -761,7 +758,7 @@ void addBenchCalibrationCommand(CLI::App& bench) {
   cmd->add_option("--seed", o->seed, "simulator seed");
   cmd->add_option("--reference-sigma-m", o->reference_sigma_m, "reference pose noise, metres per axis");
   cmd->add_option("--reference-sigma-deg", o->reference_sigma_deg, "reference pose noise, degrees per axis");
-  cmd->add_option("--voxel", o->voxel_m, "cloud voxel size, metres")->check(CLI::PositiveNumber);
+  cmd->add_option("--voxel", o->voxel_m, "cloud voxel size, metres")->check(kPositive);
   cmd->add_option("--merge", o->merge, "sweeps merged into each matched cloud")->check(CLI::Range(1, 100));
   cmd->add_option("--passes", o->passes, "at most this many passes (the first with single sweeps)")
       ->check(CLI::Range(1, 10));
@@ -773,15 +770,14 @@ void addBenchCalibrationCommand(CLI::App& bench) {
   cmd->add_flag("--deskew-true", o->deskew_true, "deskew and merge through the true extrinsic (diagnostic)");
   cmd->add_option("--config", o->config, "configuration whose registration section the matches use");
   cmd->add_option("--min-pair-m", o->gap.min_m, "a pair spans at least this much reference motion...")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--min-pair-deg", o->gap.min_deg, "...or this much rotation")->check(CLI::PositiveNumber);
+      ->check(kPositive);
+  cmd->add_option("--min-pair-deg", o->gap.min_deg, "...or this much rotation")->check(kPositive);
   cmd->callback([o] { runBench(*o); });
 
   auto t = std::make_shared<TrackerBenchOptions>();
   auto* tracker = bench.add_subcommand("calibration-tracker", "tracker-model calibration on synthetic noisy surveys");
-  tracker->add_option("--trials", t->trials, "noise draws")->check(CLI::PositiveNumber);
-  tracker->add_option("--noise-um", t->noise_um, "tracker noise per coordinate, micrometres")
-      ->check(CLI::NonNegativeNumber);
+  tracker->add_option("--trials", t->trials, "noise draws")->check(kPositive);
+  tracker->add_option("--noise-um", t->noise_um, "tracker noise per coordinate, micrometres")->check(kNonNegative);
   tracker->callback([t] { runTrackerBench(*t); });
 }
 

@@ -25,10 +25,10 @@ struct LookupFlags {
 void addLookupFlags(CLI::App* cmd, LookupFlags& flags) {
   cmd->add_option("--max-time-diff", flags.max_time_difference_s,
                   "seconds: a pose this close to a stamp is taken as it is")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegative)
       ->capture_default_str();
   cmd->add_option("--max-gap", flags.max_gap_s, "seconds: interpolate only between poses at most this far apart")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegative)
       ->capture_default_str();
   cmd->add_flag("--no-interpolation", flags.no_interpolation, "use only poses within --max-time-diff of a stamp");
 }
@@ -122,7 +122,7 @@ void addAte(CLI::App& eval) {
       ->check(CLI::IsMember({"none", "origin", "se2", "se3", "sim3"}))
       ->capture_default_str();
   cmd->add_option("--error-vs-distance", args->bin_m, "also report the error in bins of this many metres travelled")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_flag("--json", args->json, "print the result as JSON");
   addLookupFlags(cmd, args->lookup);
   cmd->callback([args] {
@@ -169,7 +169,7 @@ void addRpe(CLI::App& eval) {
   cmd->add_option("EST", args->estimate, "estimated trajectory, TUM format")->required();
   cmd->add_option("--delta", args->delta, "how far apart the compared poses are (see --unit)")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--unit", args->unit, "m (travelled on GT) | s | frames")
       ->check(CLI::IsMember({"m", "s", "frames"}))
       ->capture_default_str();

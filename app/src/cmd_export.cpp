@@ -25,11 +25,11 @@ void addExportCommand(CLI::App& app) {
       ->type_name("FILE");
   cmd->add_option("--out", args->out_dir, "output folder (default: the run folder)")->type_name("DIR");
   cmd->add_option("--radius", args->criterion.radius_m, "metres: readings this close to a monitor are compared")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--tolerance", args->criterion.relative_tolerance,
                   "relative tolerance of a monitor against the robot (calibration, placement)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegative)
       ->capture_default_str();
   cmd->callback([args] {
     exports::ExportOptions options;

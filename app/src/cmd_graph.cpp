@@ -128,7 +128,7 @@ void addGraphCommand(CLI::App& app) {
       ->check(CLI::IsMember({"all", "loop-closures"}))
       ->capture_default_str();
   cmd->add_option("--robust-width", args->robust_width, "kernel width: Huber/Cauchy in sigmas, DCS Phi in chi2")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option(
          "--init", args->init,
@@ -138,7 +138,7 @@ void addGraphCommand(CLI::App& app) {
   cmd->add_flag("--sesync-weights", args->sesync_weights,
                 "replace every edge's information by SE-Sync's isotropic weights (compare F with published F*)");
   cmd->add_option("--max-iterations", args->max_iterations, "LM iteration limit")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_flag("--json", args->json, "print one JSON object instead of text");
   cmd->callback([args] { runOptimize(*args); });

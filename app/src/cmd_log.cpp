@@ -258,10 +258,10 @@ void addInfo(CLI::App& log) {
   cmd->add_flag("--json", args->json, "print JSON instead of a table");
   cmd->add_option("--gap-factor", args->options.gap_factor,
                   "a gap: an interval longer than this many median intervals of its channel")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--min-gap", args->options.min_gap_s, "seconds: shorter intervals are never gaps")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegative)
       ->capture_default_str();
   cmd->callback([args] {
     const lg::LogInfo info = lg::describeLog(lg::McapReader(args->file), args->options);
@@ -358,7 +358,7 @@ void addRecordCommand(CLI::App& app) {
       ->type_name("DIR")
       ->capture_default_str();
   cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->callback([args] { runRecord(*args); });
 }
 

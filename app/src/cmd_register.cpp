@@ -124,10 +124,10 @@ void addRegisterCommand(CLI::App& app) {
   cmd->add_option("--method", options->method, "registration method (default: the configured one)")
       ->check(CLI::IsMember({"icp"}));
   cmd->add_option("--voxel", options->voxel_m, "voxel size in metres (overrides registration.sampling.voxel_m)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegative)
       ->type_name("M");
   cmd->add_option("--threads", options->threads, "worker threads (the result does not depend on it)")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->type_name("N");
   cmd->add_option("--config", options->config, "configuration file (its registration section)")->type_name("FILE");
   cmd->add_flag("--json", options->json, "print one JSON object instead of text");

@@ -194,7 +194,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--world", args->world, "simulated world, overrides sim.world")
       ->check(CLI::IsMember({"ring", "room", "city"}));
   cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->add_option("--replay", args->replay, "run on a field log (the replay backend) instead of the simulator")
       ->type_name("FILE.mcap")
       ->check(CLI::ExistingFile);

@@ -43,7 +43,7 @@ void addSimCommand(CLI::App& app) {
   cmd->add_option("--world", o->world, "ring | room | city (default: the config's sim.world)")
       ->check(CLI::IsMember({"ring", "room", "city"}));
   cmd->add_option("--duration", o->duration, "seconds of survey (default: the config's sim.duration_s)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--seed", o->seed, "seed (default: the config's sim.seed)");
   cmd->add_option("--out", o->out, "output folder")->capture_default_str();
   cmd->add_option("--config", o->config_file, "YAML configuration file (its `sim` section)")->type_name("FILE");

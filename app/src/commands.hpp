@@ -38,4 +38,10 @@ void addBenchCalibrationCommand(CLI::App& bench);
 
 std::string versionText();
 
+// Option checks whose message says what is wanted ("--duration: must be > 0,
+// got 0"); CLI11's PositiveNumber prints its range up to DBL_MAX instead.
+// NaN and infinities are refused by both.
+extern const CLI::Validator kPositive;
+extern const CLI::Validator kNonNegative;
+
 }  // namespace tslam::app::cli

@@ -25,6 +25,21 @@ TEST_CASE("no subcommand or an unknown one is a usage error (exit 2)") {
   CHECK(runTunnelslam("config").exit_code == 2);
 }
 
+TEST_CASE("a number out of its range is a usage error that says what the option wants") {
+  const auto zero = runTunnelslam("sim --duration 0");
+  CHECK(zero.exit_code == 2);
+  CHECK_THAT(zero.err, Contains("--duration: must be > 0, got 0"));
+  CHECK_THAT(zero.err, !Contains("1797693"));  // not CLI11's range up to DBL_MAX
+  for (const char* bad : {"inf", "nan", "3x"}) {
+    const auto r = runTunnelslam(std::string("sim --duration ") + bad);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Contains(std::string("'") + bad + "' is not a finite number"));
+  }
+  const auto negative = runTunnelslam("export --tolerance -1");
+  CHECK(negative.exit_code == 2);
+  CHECK_THAT(negative.err, Contains("--tolerance: must be >= 0, got -1"));
+}
+
 TEST_CASE("every subcommand has --help") {
   for (const char* cmd : {"config", "version"}) {
     INFO(cmd);
