@@ -435,23 +435,32 @@ void Pipeline::applyOdometryScale(const OdometryScaleSums& sums) {
   stats_.odometry_scale = sums.scale();
 }
 
-// The IMU sees gravity, so the EKF's roll and pitch do not drift; scan
-// matching's do (a tiny tilt per match grows into metres of height over a
-// kilometre). Each keyframe gets the EKF's roll/pitch as a prior with the
-// EKF's own uncertainty; position and heading get none.
-void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
-                               const Matrix6d& ekf_covariance) {
-  const double floor_rad = setup_.pipeline.gravity_prior_sigma_floor_deg * kDegToRad;
-  if (!setup_.pipeline.gravity_prior) return;
+graph::Prior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_vertex,
+                          const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance,
+                          double sigma_floor_rad) {
   graph::Prior prior;
   prior.vertex = id;
-  prior.T_world_vertex = T_world_robot_ekf;
+  // The prior's error is the rotation between it and the vertex; with the
+  // EKF's own heading in it, a heading difference d (the EKF's drift: 7 deg
+  // on the full ring) turns about the tilted z axis and puts d * tilt into
+  // roll and pitch (7e-4 rad at 0.3 deg of tilt, half the sigma floor).
+  prior.T_world_vertex = withTiltOf(T_world_vertex, T_world_robot_ekf);
   prior.information = Matrix6d::Zero();
   for (int axis = 3; axis < 5; ++axis) {  // roll, pitch (robot frame)
-    const double sigma = std::max(std::sqrt(std::max(ekf_covariance(axis, axis), 0.0)), floor_rad);
+    const double sigma = std::max(std::sqrt(std::max(ekf_covariance(axis, axis), 0.0)), sigma_floor_rad);
     prior.information(axis, axis) = 4.0 / (sigma * sigma);  // g2o: quaternion vector = half angle
   }
-  graph_.addPrior(prior);
+  return prior;
+}
+
+// The IMU sees gravity, so the EKF's roll and pitch do not drift; scan
+// matching's do (a tiny tilt per match grows into metres of height over a
+// kilometre).
+void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
+                               const Matrix6d& ekf_covariance) {
+  if (!setup_.pipeline.gravity_prior) return;
+  graph_.addPrior(gravityPrior(id, graph_.estimate(id), T_world_robot_ekf, ekf_covariance,
+                               setup_.pipeline.gravity_prior_sigma_floor_deg * kDegToRad));
 }
 
 int Pipeline::matchNeighbours(graph::VertexId id, const std::shared_ptr<const registration::PreparedCloud>& cloud) {

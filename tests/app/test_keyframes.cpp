@@ -3,6 +3,7 @@
 
 #include "tslam/app/continuous_odometry.hpp"
 #include "tslam/app/keyframe_selector.hpp"
+#include "tslam/app/pipeline.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
 #include "tslam/app/trajectory_smoothing.hpp"
 
@@ -170,4 +171,48 @@ TEST_CASE("rule (g): the smoothing spline removes jitter and keeps a straight li
   eval::Trajectory repeated = line;
   repeated[2].stamp = repeated[1].stamp;
   CHECK_THROWS_AS(smoothPositions(repeated, 1.0), std::invalid_argument);
+}
+
+namespace {
+
+Eigen::Isometry3d poseYprDeg(double yaw, double pitch, double roll) {
+  const double d = std::numbers::pi / 180.0;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(120.0, -40.0, 1.5);
+  T.linear() =
+      (Eigen::AngleAxisd(yaw * d, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch * d, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(roll * d, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  return T;
+}
+
+// chi2 of one prior on one vertex at T_world_vertex.
+double priorChi2(const graph::Prior& prior, const Eigen::Isometry3d& T_world_vertex) {
+  graph::PoseGraph g;
+  g.addVertex(prior.vertex, T_world_vertex);
+  g.addPrior(prior);
+  return g.chi2();
+}
+
+}  // namespace
+
+TEST_CASE("the gravity prior holds roll and pitch only, whatever the EKF's heading drift") {
+  // The vertex is tilted as the EKF says (0.3 deg pitch, 0.35 deg roll), but
+  // the EKF's heading has drifted 7 deg from the graph's.
+  const Eigen::Isometry3d T_world_vertex = poseYprDeg(40.0, 0.3, 0.35);
+  const Eigen::Isometry3d T_world_ekf = poseYprDeg(33.0, 0.3, 0.35);
+  const double floor_rad = 0.1 * std::numbers::pi / 180.0;
+  const graph::Prior prior = gravityPrior(3, T_world_vertex, T_world_ekf, Matrix6d::Zero(), floor_rad);
+  CHECK(prior.vertex == 3);
+  CHECK(prior.information.topLeftCorner<3, 3>().isZero());
+  CHECK(prior.information(5, 5) == 0.0);
+  CHECK(prior.information(3, 3) == Approx(4.0 / (floor_rad * floor_rad)));
+  CHECK(priorChi2(prior, T_world_vertex) < 1e-20);
+  // The EKF's pose taken as it is: the heading difference turns about the
+  // tilted axis and shows up as roll and pitch error.
+  graph::Prior as_is = prior;
+  as_is.T_world_vertex = T_world_ekf;
+  CHECK(priorChi2(as_is, T_world_vertex) > 0.05);
+  // A real tilt difference is still seen.
+  CHECK(priorChi2(prior, poseYprDeg(40.0, 0.4, 0.35)) == Approx(1.0).epsilon(0.01));
 }

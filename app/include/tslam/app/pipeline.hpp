@@ -195,4 +195,11 @@ class Pipeline {
 // T_robot_sensor from a configured extrinsic (degrees, Z-Y-X).
 Eigen::Isometry3d toIsometry(const ExtrinsicConfig& extrinsic);
 
+// A keyframe's gravity prior: the EKF's roll and pitch (from its covariance,
+// at least sigma_floor_rad) about the vertex's own heading; no information on
+// position or heading.
+graph::Prior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_vertex,
+                          const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance,
+                          double sigma_floor_rad);
+
 }  // namespace tslam::app
