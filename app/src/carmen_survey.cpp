@@ -166,6 +166,11 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   ft.far_m = 50.0;
   ft.max_ekf_disagreement_m = 0.5;
   ft.max_ekf_disagreement_deg = 10.0;
+  // The relative gate off (a chi-square nothing reaches): these robots'
+  // odometry is worse than its per-metre sigmas say, and the gate then threw
+  // away good matches (intel 380 of 2,120 keyframes, fr079 218, mit-csail
+  // 203; the maps had doubled walls). The absolute limits above stay.
+  ft.max_ekf_disagreement_chi2 = 1e12;
   ft.edge_sigma_floor_m = 0.02;
   // Wheel odometry of these robots: a few percent of the distance, degrees per metre in yaw.
   p.degeneracy.odom_sigma_per_m = 0.05;
@@ -182,6 +187,10 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   r.normals.radius_m = 0.5;
   r.normals.min_neighbours = 4;
   r.icp.metric = registration::IcpMetric::PointToPlane;  // what the three logs were measured with
+  // ...and without the survey's normal-angle check (set for 3D views that
+  // overlap in part). With it intel closed 1,495 loops instead of 2,178 and
+  // the maps looked no better; these logs have no ground truth to decide.
+  r.icp.max_normal_angle_deg = 180.0;
   r.icp.max_correspondence_distance_m = 0.3;
   r.icp.kernel_scale_m = 0.05;
   r.icp.residual_sigma_m = 0.02;

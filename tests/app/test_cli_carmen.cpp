@@ -78,6 +78,9 @@ TEST_CASE(
   REQUIRE(run.exit_code == 0);
   CHECK_THAT(run.out, Contains("keyframes"));
   const auto summary = nlohmann::json::parse(tslam::test::readFile(dir / "run/summary.json"));
+  // With the survey's relative gate on the odometry's sigmas, 8 of these 88
+  // increments were thrown away; the planar defaults keep the absolute limits only.
+  CHECK(summary["sms"]["rejected_ekf_disagreement"] == 0);
   const auto keyframes = summary["keyframes"].get<std::size_t>();
   CHECK(keyframes > 10);
   const auto trajectory = tslam::test::readFile(dir / "run/trajectory_ggo.tum");
