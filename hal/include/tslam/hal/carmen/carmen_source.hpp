@@ -69,8 +69,8 @@ class CarmenSource final : public MessageSource {
   enum class Kind : std::uint8_t { odometry_line, laser_odometry, laser_scan };
   struct Event {
     Time stamp;
-    Kind kind;
-    std::size_t index;
+    Kind kind = Kind::odometry_line;
+    std::size_t index = 0;
   };
   void buildEvents();
   void chooseExtrinsic();
