@@ -188,8 +188,9 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   r.normals.min_neighbours = 4;
   r.icp.metric = registration::IcpMetric::PointToPlane;  // what the three logs were measured with
   // ...and without the survey's normal-angle check (set for 3D views that
-  // overlap in part). With it intel closed 1,495 loops instead of 2,178 and
-  // the maps looked no better; these logs have no ground truth to decide.
+  // overlap in part). With it intel closes 2,186 loops instead of 2,277;
+  // these logs have no ground truth to decide, so they keep what they were
+  // measured with.
   r.icp.max_normal_angle_deg = 180.0;
   r.icp.max_correspondence_distance_m = 0.3;
   r.icp.kernel_scale_m = 0.05;

@@ -11,14 +11,15 @@ namespace {
 CLI::Validator numberCheck(const std::string& name, const std::string& wanted, bool (*accept)(double)) {
   return CLI::Validator(
       [wanted, accept](std::string& text) -> std::string {
+        const std::string not_finite = "'" + text + "' is not a finite number";
         std::size_t used = 0;
         double value = 0.0;
         try {
-          value = std::stod(text, &used);
+          value = std::stod(text, &used);  // throws on an empty or non-numeric text
         } catch (const std::exception&) {
-          used = 0;
+          return not_finite;
         }
-        if (used != text.size() || used == 0 || !std::isfinite(value)) return "'" + text + "' is not a finite number";
+        if (used != text.size() || !std::isfinite(value)) return not_finite;
         if (!accept(value)) return "must be " + wanted + ", got " + text;
         return {};
       },

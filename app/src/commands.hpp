@@ -39,8 +39,9 @@ void addBenchCalibrationCommand(CLI::App& bench);
 std::string versionText();
 
 // Option checks whose message says what is wanted ("--duration: must be > 0,
-// got 0"); CLI11's PositiveNumber prints its range up to DBL_MAX instead.
-// NaN and infinities are refused by both.
+// got 0") and refuse NaN and infinities. CLI11 2.1's PositiveNumber prints
+// its range up to DBL_MAX instead and lets NaN through (a NaN compares false
+// with both ends of its range).
 extern const CLI::Validator kPositive;
 extern const CLI::Validator kNonNegative;
 

@@ -120,6 +120,7 @@ Pipeline::~Pipeline() = default;
 
 PipelineStats Pipeline::stats() const {
   PipelineStats out = stats_;
+  out.odometry_scale = odometry_scale_sums_.scale();
   if (fallback_) out.feature_fallback = fallback_->stats();
   out.distant_loops = distant_loops_.stats();
   return out;
@@ -295,7 +296,7 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   Eigen::Isometry3d T_prev_cur_ekf = T_motion_previous_.inverse() * T_motion_robot;
   T_motion_previous_ = T_motion_robot;
   const double odometry_step_m = T_prev_cur_ekf.translation().norm();
-  T_prev_cur_ekf.translation() *= stats_.odometry_scale;
+  T_prev_cur_ekf.translation() *= odometry_scale_sums_.scale();
   const double step_m = T_prev_cur_ekf.translation().norm();
   if (!first) {
     record.odometry_distance_m = keyframes_.back().odometry_distance_m + odometry_step_m;
@@ -432,7 +433,6 @@ void Pipeline::applyOdometryScale(const OdometryScaleSums& sums) {
   if (!setup_.pipeline.calibrate_odometry_scale || sums.odometry_m <= 0.0) return;
   if (std::abs(sums.scale() - 1.0) > kMaxOdometryScaleError) return;
   odometry_scale_sums_ = sums;
-  stats_.odometry_scale = sums.scale();
 }
 
 graph::Prior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_vertex,

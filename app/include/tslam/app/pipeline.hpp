@@ -95,7 +95,7 @@ class Pipeline {
   const graph::PoseGraph& graph() const noexcept { return graph_; }
   const std::vector<KeyframeRecord>& keyframes() const noexcept { return keyframes_; }
   const std::vector<hal::RadiationReading>& radiation() const noexcept { return radiation_; }
-  PipelineStats stats() const;  // the feature fallback's counts read from it
+  PipelineStats stats() const;  // with the counts and the scale their owners keep
   const OdometryScaleSums& odometryScaleSums() const noexcept { return odometry_scale_sums_; }
   const DoorStats& doorStats() const noexcept { return doors_.stats(); }
   const StageTiming& timing() const noexcept { return timing_; }
@@ -188,7 +188,7 @@ class Pipeline {
   int keyframes_since_optimisation_ = 0;
   graph::VertexId next_loop_search_ = 0;  // no distant loop search before this keyframe
   PipelineStats stats_;
-  OdometryScaleSums odometry_scale_sums_;  // at the last calibration, over all segments
+  OdometryScaleSums odometry_scale_sums_;  // at the last calibration applied, over all segments
   StageTiming timing_;
 };
 

@@ -172,7 +172,8 @@ struct PipelineConfig {
   // Back-project every Nth pixel of the depth image; the voxel sampling then
   // picks one per voxel from these candidates. RGB-D room, seeds 1-6: stride
   // 4 -> 2 took the mean GGO max from 0.077 to 0.061 m (worst 0.098 ->
-  // 0.092 m), at no measurable cost in processing time.
+  // 0.092 m); the cloud stages (deskew, prepare, SMS, neighbours) took
+  // 0.29 s instead of 0.19 s of a 12-13 s run, inside its run-to-run noise.
   int camera_pixel_stride = 2;
   // A keyframe's LIDAR cloud merges its own scan with up to this many - 1
   // scans taken since the previous keyframe, placed by the EKF increments.
