@@ -114,7 +114,7 @@ TEST_CASE("in the room the graph starts level at the charging station and the zi
   };
   const double start_tilt_rad = std::acos(std::min(1.0, up_in_robot(truth.front()).dot(up_in_robot(ggo.front()))));
   CHECK(start_tilt_rad < 1e-6);
-  // The issue's floor for the LIDAR in the room (measured: max 0.037 m).
+  // The issue's floor for the LIDAR in the room (measured: max 0.035 m).
   CHECK(s.error->at("ggo").max_m < 0.05);
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
 }
