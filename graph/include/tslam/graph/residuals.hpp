@@ -40,7 +40,7 @@ Eigen::Matrix3d leftJacobianSo3(const Eigen::Vector3d& w);
 
 // Right retraction of the solver: x [+] delta. SE(3): T Exp(delta), the
 // group exponential (against t + R dt, with Nielsen's damping: 26 -> 15 LM
-// iterations on parking-garage, 18 -> 11 on sphere2500; docs/benchmarks.md).
+// iterations on parking-garage, 18 -> 11 on sphere2500; docs/benchmarks-history.md).
 // SE(2): t + R dt, th + dth (the SE(2) exponential was measured and not
 // taken: manhattan 27 -> 40 iterations, though MIT and CSAIL gain).
 Se3Pose retract(const Se3Pose& p, const Vector6d& delta);

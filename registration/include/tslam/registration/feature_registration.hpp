@@ -60,7 +60,7 @@ struct FeatureConfig {
   // Keep only mutual nearest neighbours. Off by default: in a scene of
   // similar corners (the test yard) it kept a quarter of the matches and too
   // few inliers; the graph-guided RANSAC copes with the extra outliers
-  // (docs/benchmarks.md, Feature registration).
+  // (docs/benchmarks-history.md, Feature registration).
   bool mutual = false;
   RansacConfig ransac;
   // Reliability gates (see the header comment).

@@ -14,7 +14,8 @@
 // soft MAP term, next to the data's H / residual_sigma_m^2, where it is
 // negligible. A soft prior alone was measured to fail: in a featureless
 // tunnel the noise-made axial "information" of the data outweighed the EKF's
-// by ~1000x and the estimate stayed 1.01 m off (docs/benchmarks.md).
+// by ~1000x and the estimate stayed 1.01 m off (docs/benchmarks-history.md,
+// Registration).
 #include "tslam/registration/registration.hpp"
 
 namespace tslam::registration {
@@ -36,7 +37,7 @@ struct IcpConfig {
   // ...whose normal is within this angle of the transformed source normal
   // (180 disables the check; 90 rejects opposite-facing surfaces such as the
   // two sides of a thin wall). Off by default: on the KITTI pair any check
-  // below 180 made the result slightly worse (docs/benchmarks.md).
+  // below 180 made the result slightly worse (docs/benchmarks-history.md).
   double max_normal_angle_deg = 180.0;
   // ...and whose planarity is at least this (plane metrics only; 0 disables).
   double min_target_planarity = 0.0;
@@ -46,7 +47,7 @@ struct IcpConfig {
   // normals times the offsets between two clouds' scan patterns (shifted by
   // the motion, one way ahead of the robot, the other way behind) make a yaw
   // torque: on the simulated ring -3.5 mdeg per 1 m match, ~0 with the
-  // world's exact normals (docs/benchmarks.md, Pipeline, session 6). The
+  // world's exact normals (docs/benchmarks-history.md, Pipeline, session 6). The
   // result's fitness then counts only the source points that pass it.
   double min_source_planarity = 0.0;
   RobustKernel kernel = RobustKernel::Huber;
