@@ -104,9 +104,9 @@ PoseTwist poseTwistOf(const State& s) {
 // The filter carries the pose error xi = (rho, phi) to first order. An
 // error driven by a steady twist error (a wheel yaw calibration, a gyro
 // bias) has, to second order (BCH), the translation rho - (1/6) phi x rho:
-// with tens of degrees of heading error that is metres along the track
-// (wheel only, 200 m on the simulator: 8.7 m, against a first-order
-// along-track sigma of 0.5 m). Its second moment E[c c^T], c = (1/6) phi x rho,
+// with tens of degrees of heading error that is metres along the track,
+// far beyond the first-order along-track sigma, so the first-order
+// covariance alone is overconfident there. Its second moment E[c c^T], c = (1/6) phi x rho,
 // with (rho, phi) ~ N(0, P) (Isserlis: mean and spread). Exact for a
 // steady twist error, zero for a heading error present from the start, so
 // conservative there; negligible when the heading is known to a few degrees.

@@ -1,9 +1,9 @@
 #pragma once
 // Fill-reducing ordering of the block pattern of the normal equations.
-// Minimum-degree orderings break ties by the input order, and on the 3D
-// benchmark graphs the fill of the factor varies by 10-35 % between tie
-// breaks and between AMD implementations (Eigen's port of CSparse's cs_amd,
-// SuiteSparse's AMD when it was found at build time). The ordering is paid
+// Minimum-degree orderings break ties by the input order, and on 3D pose
+// graphs the fill of the factor depends on the tie breaks and on the AMD
+// implementation (Eigen's port of CSparse's cs_amd, SuiteSparse's AMD when
+// it was found at build time), neither better everywhere. The ordering is paid
 // once per symbolic analysis and reused by every LM iteration, so several
 // candidates are computed and the one with the fewest predicted
 // factorisation operations (exact block symbolic count) is kept.

@@ -3,8 +3,9 @@
 // permuted by our block AMD ordering and read its upper triangle only:
 // Eigen's simplicial LDL^T, and for SE(3) graphs, when SuiteSparse was found
 // at build time, CHOLMOD's supernodal LL^T through Eigen's CholmodSupport
-// (dense kernels on the 6x6 blocks: 1.5-3x faster on the 3D benchmarks; on
-// SE(2) graphs its per-call overhead makes it slower than simplicial).
+// (dense kernels over supernodes of 6x6 blocks, where the factorisation's
+// work is; on SE(2) graphs the blocks are small and its per-call overhead
+// outweighs that, so they stay simplicial).
 #include <Eigen/SparseCholesky>
 
 #ifdef TSLAM_HAVE_CHOLMOD

@@ -123,8 +123,8 @@ struct EkfConfig {
   // their weight). The gate applies to the fused rows. Yaw rate is not fused
   // by default: VO's yaw error is correlated over tens of metres along PnP's
   // rotation-translation ambiguity, which the bias states cannot hold, and
-  // over a long run it misleads the gyro bias (docs/benchmarks.md,
-  // Estimation; docs/benchmarks-history.md, Estimation, session 10).
+  // over a long run it misleads the gyro bias (figures with and without it:
+  // docs/benchmarks.md, Estimation).
   std::array<bool, 6> vo_fuse{true, true, true, true, true, false};
   // VO bias per metre driven forward, (translation, rotation): VO measures
   // the mean twist (v, w) + vo_bias * vx. Initial sigmas, and a random walk

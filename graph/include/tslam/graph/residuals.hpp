@@ -39,10 +39,14 @@ Eigen::Matrix3d expSo3(const Eigen::Vector3d& w);
 Eigen::Matrix3d leftJacobianSo3(const Eigen::Vector3d& w);
 
 // Right retraction of the solver: x [+] delta. SE(3): T Exp(delta), the
-// group exponential (against t + R dt, with Nielsen's damping: 26 -> 15 LM
-// iterations on parking-garage, 18 -> 11 on sphere2500; docs/benchmarks-history.md).
-// SE(2): t + R dt, th + dth (the SE(2) exponential was measured and not
-// taken: manhattan 27 -> 40 iterations, though MIT and CSAIL gain).
+// group exponential (same Jacobians at delta = 0 as t + R dt). The flat
+// direction of a pose graph is a rigid turn of part of it about a pivot:
+// with T Exp(delta) that is a one-parameter subgroup, a straight line in the
+// tangent space, which the quadratic model follows; with t + R dt the
+// translations must follow arcs and every Gauss-Newton step overshoots.
+// SE(2): t + R dt, th + dth (the SE(2) exponential gave no consistent gain:
+// it helped some graphs and slowed one whose start is far from the basin;
+// docs/benchmarks-history.md, Pose graph).
 Se3Pose retract(const Se3Pose& p, const Vector6d& delta);
 Se2Pose retract(const Se2Pose& p, const Eigen::Vector3d& delta);
 

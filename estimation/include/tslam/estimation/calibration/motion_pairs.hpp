@@ -18,8 +18,8 @@
 namespace tslam::estimation::calibration {
 
 // A pair's rotation error tilts the solution by error / angle: pairs that
-// turn more give roll and pitch better (0.6 m / 15 deg halved the pitch
-// error against 0.3 m / 5 deg on the simulator, docs/calibration.md).
+// turn more give roll and pitch better (the defaults' effect:
+// docs/calibration.md).
 struct PairGap {
   double min_m = 0.6;     // a pair spans at least this much motion of the reference...
   double min_deg = 15.0;  // ...or this much rotation
