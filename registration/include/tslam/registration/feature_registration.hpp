@@ -24,8 +24,8 @@
 // 1 - runner_up_inliers / inliers), or an ICP refinement that fails,
 // overlaps too little or is degenerate. An ambiguous best is not given up
 // at once: both hypotheses are refined by ICP on the dense clouds; when both
-// converge to one pose they were one basin (on the KITTI pair a runner-up
-// 2 m / 10 deg off the best often is), otherwise the one whose refined
+// converge to one pose they were one basin (at the sparse key points a
+// runner-up well apart from the best can still be), otherwise the one whose refined
 // fitness beats the other's by a margin is kept (a few dozen key point
 // inliers tie where thousands of dense points do not).
 #include <Eigen/Geometry>
@@ -58,8 +58,9 @@ struct FeatureConfig {
   FpfhConfig fpfh;
   PersistenceConfig persistence;
   // Keep only mutual nearest neighbours. Off by default: in a scene of
-  // similar corners (the test yard) it kept a quarter of the matches and too
-  // few inliers; the graph-guided RANSAC copes with the extra outliers
+  // similar corners a key point's true partner is often not the one whose
+  // nearest it is in return, so mutual matching leaves too few inliers; the
+  // graph-guided RANSAC copes with the extra outliers of forward matching
   // (docs/benchmarks-history.md, Feature registration).
   bool mutual = false;
   RansacConfig ransac;

@@ -38,9 +38,9 @@ struct FpfhFeatures {
 FpfhFeatures computeFpfh(const PreparedCloud& cloud, const std::vector<std::size_t>& indices, const FpfhConfig& config);
 
 struct PersistenceConfig {
-  // Off by default: on ISS key points of the KITTI pair it kept about half of
-  // them and tripled the descriptor time without raising the success rate
-  // (docs/benchmarks.md, Feature registration).
+  // Off by default: it computes the descriptors at every scale below, and
+  // on ISS key points (already chosen for saliency) it did not raise the
+  // success rate (docs/benchmarks.md, Feature registration).
   bool enabled = false;
   // Support radii, as multiples of FpfhConfig::radius_m, ascending; the
   // descriptor kept is the one at scale 1 (which must be in the list).

@@ -12,10 +12,10 @@
 // (the EKF increment, with its information) sets the solution; without a
 // prior the guess is kept. The prior also enters the other directions as a
 // soft MAP term, next to the data's H / residual_sigma_m^2, where it is
-// negligible. A soft prior alone was measured to fail: in a featureless
-// tunnel the noise-made axial "information" of the data outweighed the EKF's
-// by ~1000x and the estimate stayed 1.01 m off (docs/benchmarks-history.md,
-// Registration).
+// negligible. A soft prior alone is not enough: in a featureless tunnel the
+// data's axial "information" is made by noise from thousands of points and
+// outweighs the EKF's, so the estimate would still follow the noise
+// (docs/benchmarks-history.md, Registration).
 #include "tslam/registration/registration.hpp"
 
 namespace tslam::registration {
@@ -36,8 +36,10 @@ struct IcpConfig {
   double max_correspondence_distance_m = 1.0;
   // ...whose normal is within this angle of the transformed source normal
   // (180 disables the check; 90 rejects opposite-facing surfaces such as the
-  // two sides of a thin wall). Off by default: on the KITTI pair any check
-  // below 180 made the result slightly worse (docs/benchmarks-history.md).
+  // two sides of a thin wall). Off by default: estimated normals scatter, so
+  // a check also drops good pairs; it pays where two views overlap in part
+  // and points beyond one view would take partners round a corner (the
+  // survey's configuration sets it; docs/benchmarks-history.md).
   double max_normal_angle_deg = 180.0;
   // ...and whose planarity is at least this (plane metrics only; 0 disables).
   double min_target_planarity = 0.0;
@@ -46,9 +48,9 @@ struct IcpConfig {
   // across a crease, an occlusion edge or a thin object is tilted; tilted
   // normals times the offsets between two clouds' scan patterns (shifted by
   // the motion, one way ahead of the robot, the other way behind) make a yaw
-  // torque: on the simulated ring -3.5 mdeg per 1 m match, ~0 with the
-  // world's exact normals (docs/benchmarks-history.md, Pipeline, session 6). The
-  // result's fitness then counts only the source points that pass it.
+  // torque, a yaw bias of every match that an open chain integrates and that
+  // exact normals do not have (docs/benchmarks-history.md, Pipeline, session
+  // 6). The result's fitness then counts only the source points that pass it.
   double min_source_planarity = 0.0;
   RobustKernel kernel = RobustKernel::Huber;
   double kernel_scale_m = 0.1;  // residual where the kernel starts down-weighting
@@ -63,8 +65,8 @@ struct IcpConfig {
   int min_points = 20;
   // Eigenvalues of the conditioning matrix (see RegistrationResult) below
   // this flag a degenerate direction: 0.01 means fewer than ~1% of the
-  // inliers constrain it (a featureless tunnel's axis measures ~0.002, the
-  // KITTI pair's weakest ~0.24).
+  // inliers constrain it (a featureless tunnel's axis falls well below that,
+  // a structured scene's weakest direction well above it).
   double degeneracy_threshold = 0.01;
   // Standard deviation of a residual, metres: weights the data against the
   // prior, and floors the RMSE when computing the result's information.
