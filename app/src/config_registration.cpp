@@ -152,22 +152,23 @@ r::RegistrationConfig surveyRegistrationDefaults() {
   // correspondence search can be tight; far outliers then cannot pull.
   c.icp.max_correspondence_distance_m = 0.5;
   // Far from a VLP-16 its rings are lines: a normal fitted to a line is
-  // arbitrary and biases point-to-plane ICP (measured on the simulated ring:
-  // ~0.2 deg roll and ~1 cm height per match). Such targets are skipped.
+  // arbitrary and biases point-to-plane ICP, in roll and height, the same way
+  // in every match. Such targets are skipped.
   c.icp.min_target_planarity = 0.3;
   // The tunnel's axis is weak rather than absent (pipes, magnets, normal
   // noise give it 0.01..0.05): flag it, so that the EKF holds it.
   c.icp.degeneracy_threshold = 0.05;
   // The tunnel's vault is curved: point-to-plane against the target's tangent
-  // planes is pulled off it (keyframe matches against the simulator's truth:
-  // height +1.9 mm, pitch -5.6 mdeg per match; symmetric 0.1 mm, -1.0 mdeg;
-  // yaw -5.2 -> -4.1 mdeg, the heading drift between doors).
+  // planes is pulled off it, always to the same side (a source point s along
+  // the surface from its partner is ~s^2 / 2R off the plane), a height and
+  // pitch bias that an open chain integrates; the symmetric metric is zero
+  // for two points on a common circle (icp.hpp).
   c.icp.metric = r::IcpMetric::Symmetric;
   // A point of one wall must not be matched to the next wall round a corner:
-  // where two views overlap only in part, those pairs pull the match
-  // sideways (RGB-D room, neighbour matches against the truth: -0.3 deg yaw,
-  // +1 cm sideways on average; GGO max 0.13 -> 0.10 m, 900 s ring 1.20 ->
-  // 0.86 m).
+  // where two views overlap only in part, the points beyond one view take
+  // their nearest partners there and pull the match along the wall. Their
+  // normals differ by the corner's angle, a wall's own pairs by the normals'
+  // scatter (docs/benchmarks-history.md, Pipeline, session 11).
   c.icp.max_normal_angle_deg = 30.0;
   return c;
 }

@@ -25,8 +25,9 @@ struct FaultToleranceConfig {
   double max_ekf_disagreement_deg = 5.0;
   // ...or farther from it than the increment's own uncertainty allows: the
   // squared Mahalanobis distance (6 dof) under the odometry sigmas of
-  // `degeneracy` for that step. The absolute limits alone let an ICP slide of
-  // 6 cm through on an 8 cm step in a turn, at 5 sigma.
+  // `degeneracy` for that step. The absolute limits alone are sized for long
+  // steps: on a short step in a turn they let through an ICP slide along a
+  // wall that is many sigmas off an EKF good to a centimetre there.
   double max_ekf_disagreement_chi2 = 22.5;
   // (b) floor removal before matching.
   bool remove_floor = false;
@@ -84,11 +85,12 @@ struct DoorConfig {
   double sigma_along_m = 0.05;     // anchor's standard deviations
   double sigma_across_m = 0.15;
   // The door's frame sits on the floor, as the robot's does: its surveyed
-  // height is the robot's there (0.5 let the full ring's height drift 2.4 m
-  // between doors).
+  // height is the robot's there, known to centimetres, so each door
+  // holds the graph's height (a loose height let it drift between doors).
   double sigma_vertical_m = 0.05;
-  // The heading of a door wall fitted over ~4 m of tunnel width: on the
-  // default survey 0.3 deg gave GGO rms 0.57 m against 0.84 m with 1 deg.
+  // The heading of a door wall fitted over the tunnel's ~4 m width: good to a
+  // fraction of a degree, so each door fixes the heading the drift after it
+  // starts from (the drift past a door is heading error times distance).
   double sigma_yaw_deg = 0.3;
   double sigma_tilt_deg = 5.0;
 };
@@ -134,8 +136,9 @@ struct LoopClosureConfig {
   // The gate's covariance: the graph's marginal position covariance times
   // covariance_scale (its edges' information assumes independent residuals),
   // plus a drift model over the travel since the last anchor, for the
-  // systematic drift the marginal does not see (the ICP's yaw bias on the
-  // ring: -0.36 deg per 100 m, 10 m sideways 480 m after the last door).
+  // systematic drift the marginal does not see (a heading bias shared by
+  // every match, e.g. the ICP's yaw bias in a tunnel, turns the track and
+  // grows sideways with the square of the distance since the last anchor).
   // Drift model, robot frame: along and vertical sigma drift_along_per_m *
   // d; across, a heading error of drift_heading_deg_per_m * d carried over
   // d: sigma drift_heading_deg_per_m * d^2 / 2 (in radians).
@@ -170,10 +173,11 @@ struct PipelineConfig {
   ExtrinsicConfig lidar_extrinsic{{0.25, 0.0, 0.75}, {0.0, 0.0, -90.0}};
   ExtrinsicConfig camera_extrinsic{{0.35, 0.0, 0.55}, {-90.0, 0.0, -90.0}};
   // Back-project every Nth pixel of the depth image; the voxel sampling then
-  // picks one per voxel from these candidates. RGB-D room, seeds 1-6: stride
-  // 4 -> 2 took the mean GGO max from 0.077 to 0.061 m (worst 0.098 ->
-  // 0.092 m); the cloud stages (deskew, prepare, SMS, neighbours) took
-  // 0.29 s instead of 0.19 s of a 12-13 s run, inside its run-to-run noise.
+  // keeps the candidate nearest each voxel's centroid, so a denser stride
+  // makes the sampled cloud depend less on the pixel lattice (which moves
+  // with the camera); its cost is small next to the cloud stages, and every
+  // pixel was no better than every 2nd (docs/benchmarks-history.md,
+  // Pipeline, session 11).
   int camera_pixel_stride = 2;
   // A keyframe's LIDAR cloud merges its own scan with up to this many - 1
   // scans taken since the previous keyframe, placed by the EKF increments.
