@@ -167,9 +167,9 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   ft.max_ekf_disagreement_m = 0.5;
   ft.max_ekf_disagreement_deg = 10.0;
   // The relative gate off (a chi-square nothing reaches): these robots'
-  // odometry is worse than its per-metre sigmas say, and the gate then threw
-  // away good matches (intel 380 of 2,120 keyframes, fr079 218, mit-csail
-  // 203; the maps had doubled walls). The absolute limits above stay.
+  // odometry is worse than its per-metre sigmas say, so the gate would throw
+  // away good matches and leave doubled walls in the maps
+  // (docs/benchmarks-history.md, Real data). The absolute limits above stay.
   ft.max_ekf_disagreement_chi2 = 1e12;
   ft.edge_sigma_floor_m = 0.02;
   // Wheel odometry of these robots: a few percent of the distance, degrees per metre in yaw.
@@ -188,9 +188,9 @@ Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
   r.normals.min_neighbours = 4;
   r.icp.metric = registration::IcpMetric::PointToPlane;  // what the three logs were measured with
   // ...and without the survey's normal-angle check (set for 3D views that
-  // overlap in part). With it intel closes 2,186 loops instead of 2,277;
-  // these logs have no ground truth to decide, so they keep what they were
-  // measured with.
+  // overlap in part). It changes the loop closures found on these logs, which
+  // have no ground truth to decide by, so they keep what they were measured
+  // with.
   r.icp.max_normal_angle_deg = 180.0;
   r.icp.max_correspondence_distance_m = 0.3;
   r.icp.kernel_scale_m = 0.05;

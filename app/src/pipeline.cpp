@@ -341,8 +341,8 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
 
   // Step 6: frame change into GGO coordinates (the optimised previous pose).
   // The start's tilt is the charging station's, which is known: at the first
-  // instant the EKF has not yet levelled on gravity (1.5 deg of pitch in the
-  // room, which tilted the whole graph: 5 cm of height error).
+  // instant the EKF has not yet levelled on gravity, and a tilted first vertex
+  // tilts every match from it and with them the whole graph.
   const Eigen::Isometry3d T_world_cur =
       first ? withTiltOf(record.T_world_robot_ekf, setup_.T_world_start) : graph_.estimate(id - 1) * T_prev_cur;
 
@@ -441,9 +441,9 @@ graph::Prior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_v
   graph::Prior prior;
   prior.vertex = id;
   // The prior's error is the rotation between it and the vertex; with the
-  // EKF's own heading in it, a heading difference d (the EKF's drift: 7 deg
-  // on the full ring) turns about the tilted z axis and puts d * tilt into
-  // roll and pitch (7e-4 rad at 0.3 deg of tilt, half the sigma floor).
+  // EKF's own heading in it, a heading difference d (the EKF's drift over a
+  // long run) turns about the tilted z axis and puts d * tilt into roll and
+  // pitch, which after a lap is of the order of the prior's sigma floor.
   prior.T_world_vertex = withTiltOf(T_world_vertex, T_world_robot_ekf);
   prior.information = Matrix6d::Zero();
   for (int axis = 3; axis < 5; ++axis) {  // roll, pitch (robot frame)
