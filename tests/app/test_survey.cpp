@@ -68,11 +68,9 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
   CHECK(s.doors_anchored >= 1);
   CHECK(s.doors.missed == 0);
   REQUIRE(s.error);
-  // Measured here on this stretch: EKF rms 1.10 m, SMS 2.89 m, GGO 0.063 m
-  // (max 0.129 m; 0.14 / 0.29 m before the anchors calibrated the odometry
-  // scale, 0.64 m rms before keyframe clouds merged the scans since the last
-  // keyframe). The issue's floors (0.20 m rms, 0.50 m max) hold here and over
-  // the full ring (0.164 / 0.343 m, docs/benchmarks.md).
+  // The issue's floors (0.20 m rms, 0.50 m max): met on this stretch with a
+  // wide margin and over the full ring (both runs' figures: docs/benchmarks.md,
+  // Pipeline); the graph must also beat the EKF it starts from.
   CHECK(s.error->at("ggo").rms_m < 0.20);
   CHECK(s.error->at("ggo").max_m < 0.50);
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
