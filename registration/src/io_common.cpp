@@ -1,5 +1,6 @@
 #include "io_common.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -121,6 +122,24 @@ std::optional<double> parseNumber(const std::string& word) {
   const double value = std::strtod(begin, &end);
   if (end == begin || *end != '\0') return std::nullopt;
   return value;
+}
+
+std::optional<std::size_t> parseCount(const std::string& word) {
+  if (word.empty() || word.size() > 19) return std::nullopt;  // 19 digits always fit 64 bits
+  std::size_t value = 0;
+  for (const char c : word) {
+    if (c < '0' || c > '9') return std::nullopt;
+    value = value * 10 + static_cast<std::size_t>(c - '0');
+  }
+  return value;
+}
+
+bool recordsFit(std::size_t records, std::size_t record_size, std::size_t available) {
+  return record_size == 0 ? true : records <= available / record_size;
+}
+
+std::size_t plausiblePoints(std::size_t declared, std::size_t available, std::size_t min_bytes) {
+  return std::min(declared, available / std::max<std::size_t>(min_bytes, 1) + 1);
 }
 
 void writeBody(std::ostream& out, const PointCloud& c, bool binary) {

@@ -49,6 +49,17 @@ std::string readWholeFile(const std::filesystem::path& path);
 std::vector<std::string> words(std::string_view line);
 // Parses a whole word as a number; nullopt if it is not one.
 std::optional<double> parseNumber(const std::string& word);
+// Parses a whole word as a non-negative integer that fits a size_t (no
+// sign, no fraction, no exponent); nullopt otherwise.
+std::optional<std::size_t> parseCount(const std::string& word);
+
+// Whether `records` records of `record_size` bytes fit in `available` bytes,
+// without computing the product (a hostile header makes it wrap).
+bool recordsFit(std::size_t records, std::size_t record_size, std::size_t available);
+// How many points to reserve for a body that declares `declared` points in
+// `available` bytes when a point takes at least `min_bytes` of them: a
+// header cannot make the reader allocate more than the file can hold.
+std::size_t plausiblePoints(std::size_t declared, std::size_t available, std::size_t min_bytes);
 
 CloudFile readPly(const std::filesystem::path& path, const std::string& bytes);
 CloudFile readPcd(const std::filesystem::path& path, const std::string& bytes);

@@ -38,11 +38,14 @@ std::optional<Scalar> pcdScalar(const std::string& type, std::size_t size) {
 }
 
 std::size_t count(const std::filesystem::path& path, const std::string& word, std::size_t line, const char* what) {
-  const auto value = parseNumber(word);
-  if (!value || *value < 0 || *value != static_cast<double>(static_cast<std::size_t>(*value)))
-    fail(path, at(line) + what + " '" + word + "' is not a non-negative integer");
-  return static_cast<std::size_t>(*value);
+  const auto value = parseCount(word);
+  if (!value) fail(path, at(line) + what + " '" + word + "' is not a non-negative integer");
+  return *value;
 }
+
+// A field repeats 1 to kMaxFieldCount times (PCL's widest descriptor, VFH,
+// has 308): a zero count leaves a named field without a value.
+constexpr std::size_t kMaxFieldCount = 1u << 16;
 
 // Builds the field list once FIELDS, SIZE, TYPE (and COUNT) are known.
 void layoutFields(const std::filesystem::path& path, const std::map<std::string, std::vector<std::string>>& keys,
@@ -58,7 +61,11 @@ void layoutFields(const std::filesystem::path& path, const std::map<std::string,
   for (std::size_t k = 0; k < names.size(); ++k) {
     const auto type = pcdScalar(types[k], count(path, sizes[k], line, "SIZE"));
     if (!type) fail(path, at(line) + "field '" + names[k] + "' has unsupported TYPE/SIZE " + types[k] + "/" + sizes[k]);
-    Field f{names[k], *type, count(path, counts[k], line, "COUNT"), h.record_size, slotOfField(names[k])};
+    const std::size_t repeat = count(path, counts[k], line, "COUNT");
+    if (repeat == 0 || repeat > kMaxFieldCount)
+      fail(path, at(line) + "field '" + names[k] + "' has COUNT " + counts[k] + " (1 to " +
+                     std::to_string(kMaxFieldCount) + ")");
+    Field f{names[k], *type, repeat, h.record_size, slotOfField(names[k])};
     h.record_size += scalarSize(f.type) * f.count;
     h.fields.push_back(f);
   }
@@ -101,11 +108,10 @@ std::vector<Slot> slots(const PcdHeader& h) {
 }
 
 CloudFile readBinaryBody(const std::filesystem::path& path, const std::string& bytes, const PcdHeader& h) {
-  const std::size_t needed = h.points * h.record_size;
   const std::size_t available = bytes.size() - h.body_offset;
-  if (available < needed)
-    fail(path, "truncated: " + std::to_string(h.points) + " points need " + std::to_string(needed) +
-                   " bytes of data, the file has " + std::to_string(available));
+  if (!recordsFit(h.points, h.record_size, available))
+    fail(path, "truncated: " + std::to_string(h.points) + " points of " + std::to_string(h.record_size) +
+                   " bytes need more data than the " + std::to_string(available) + " bytes the file has");
   CloudBuilder builder(path, slots(h), h.points);
   const char* record = bytes.data() + h.body_offset;
   for (std::size_t i = 0; i < h.points; ++i, record += h.record_size) {
@@ -119,7 +125,8 @@ CloudFile readBinaryBody(const std::filesystem::path& path, const std::string& b
 CloudFile readAsciiBody(const std::filesystem::path& path, const std::string& bytes, const PcdHeader& h) {
   std::size_t values_per_point = 0;
   for (const auto& f : h.fields) values_per_point += f.count;
-  CloudBuilder builder(path, slots(h), h.points);
+  // Each value takes at least a digit and a separator.
+  CloudBuilder builder(path, slots(h), plausiblePoints(h.points, bytes.size() - h.body_offset, 2 * values_per_point));
   std::size_t pos = h.body_offset;
   for (std::size_t i = 0; i < h.points; ++i) {
     const std::size_t line = h.body_line + i;

@@ -80,9 +80,9 @@ PlyHeader parseHeader(const std::filesystem::path& path, const std::string& byte
       if (element == InVertex) element = AfterVertex;
       if (w[1] == "vertex") {
         if (element != BeforeVertex) fail(path, at(line) + "second vertex element");
-        const auto count = parseNumber(w[2]);
-        if (!count || *count < 0) fail(path, at(line) + "vertex count '" + w[2] + "' is not a number");
-        h.vertex_count = static_cast<std::size_t>(*count);
+        const auto count = parseCount(w[2]);
+        if (!count) fail(path, at(line) + "vertex count '" + w[2] + "' is not a non-negative integer");
+        h.vertex_count = *count;
         element = InVertex;
       } else if (element == BeforeVertex) {
         fail(path, at(line) + "element '" + w[1] + "' before the vertex element is not supported");
@@ -109,11 +109,10 @@ std::vector<Slot> slots(const PlyHeader& h) {
 }
 
 CloudFile readBinaryBody(const std::filesystem::path& path, const std::string& bytes, const PlyHeader& h) {
-  const std::size_t needed = h.vertex_count * h.record_size;
   const std::size_t available = bytes.size() - h.body_offset;
-  if (available < needed)
-    fail(path, "truncated: " + std::to_string(h.vertex_count) + " vertices need " + std::to_string(needed) +
-                   " bytes of data, the file has " + std::to_string(available));
+  if (!recordsFit(h.vertex_count, h.record_size, available))
+    fail(path, "truncated: " + std::to_string(h.vertex_count) + " vertices of " + std::to_string(h.record_size) +
+                   " bytes need more data than the " + std::to_string(available) + " bytes the file has");
   CloudBuilder builder(path, slots(h), h.vertex_count);
   const char* record = bytes.data() + h.body_offset;
   for (std::size_t i = 0; i < h.vertex_count; ++i, record += h.record_size) {
@@ -125,7 +124,9 @@ CloudFile readBinaryBody(const std::filesystem::path& path, const std::string& b
 }
 
 CloudFile readAsciiBody(const std::filesystem::path& path, const std::string& bytes, const PlyHeader& h) {
-  CloudBuilder builder(path, slots(h), h.vertex_count);
+  // Each value takes at least a digit and a separator.
+  CloudBuilder builder(path, slots(h),
+                       plausiblePoints(h.vertex_count, bytes.size() - h.body_offset, 2 * h.properties.size()));
   std::size_t pos = h.body_offset;
   for (std::size_t i = 0; i < h.vertex_count; ++i) {
     const std::size_t line = h.body_line + i;

@@ -3,7 +3,9 @@
 #include <lz4frame.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <array>
+#include <functional>
 #include <memory>
 
 namespace tslam::hal::log {
@@ -58,13 +60,65 @@ std::vector<std::uint8_t> compressLz4(std::span<const std::uint8_t> raw) {
   return out;
 }
 
+// The most a codec can expand its input: lz4 spends at least one byte per
+// 255 output bytes of a match; a zstd RLE block is 4 bytes for 128 KiB. A
+// chunk header claiming more is corrupt, whatever the data says.
+std::uint64_t maxUncompressed(Compression compression, std::uint64_t packed_size) {
+  constexpr std::uint64_t kFrameSlack = 1u << 10;
+  const std::uint64_t ratio = compression == Compression::lz4 ? 255 : compression == Compression::zstd ? 32768 : 1;
+  return packed_size > (UINT64_MAX - kFrameSlack) / ratio ? UINT64_MAX : packed_size * ratio + kFrameSlack;
+}
+
+// One call of a streaming decoder: consumes up to `in_n` bytes, writes up to
+// `out_n`, sets both to what it did; true once the data is complete.
+using DecodeStep = std::function<bool(std::uint8_t* out, std::size_t& out_n, const std::uint8_t* in, std::size_t& in_n)>;
+
+// Runs `step` into a buffer that grows with what the data really decompresses
+// to, never past `size`: a header's size alone allocates nothing.
+std::vector<std::uint8_t> decodeBounded(std::span<const std::uint8_t> packed, std::uint64_t size, const DecodeStep& step,
+                                        const std::string& where, const char* codec) {
+  std::vector<std::uint8_t> out(std::min<std::uint64_t>(size, 4 * packed.size() + (1u << 16)));
+  std::size_t in_at = 0, out_at = 0;
+  for (;;) {
+    if (out_at == out.size() && out.size() < size) out.resize(std::min<std::uint64_t>(size, 2 * out.size()));
+    std::size_t in_n = packed.size() - in_at, out_n = out.size() - out_at;
+    const bool done = step(out.data() + out_at, out_n, packed.data() + in_at, in_n);
+    in_at += in_n;
+    out_at += out_n;
+    if (done && in_at == packed.size()) break;
+    if (in_n == 0 && out_n == 0) {
+      if (out_at == size) throw LogError(where + ": " + codec + " data decompresses to more than the chunk header's " +
+                                         std::to_string(size) + " bytes");
+      throw LogError(where + ": " + codec + " data ends early");
+    }
+  }
+  if (out_at != size)
+    throw LogError(where + ": " + codec + " data decompresses to " + std::to_string(out_at) +
+                   " bytes, the chunk header says " + std::to_string(size));
+  return out;
+}
+
 std::vector<std::uint8_t> decompressZstd(std::span<const std::uint8_t> packed, std::uint64_t size,
                                          const std::string& where) {
-  std::vector<std::uint8_t> out(size);
-  const std::size_t n = ZSTD_decompress(out.data(), out.size(), packed.data(), packed.size());
-  if (ZSTD_isError(n)) throw LogError(where + ": zstd data is corrupt (" + ZSTD_getErrorName(n) + ")");
-  if (n != size) throw LogError(where + ": zstd data decompresses to the wrong size");
-  return out;
+  const unsigned long long declared = ZSTD_getFrameContentSize(packed.data(), packed.size());
+  if (declared == ZSTD_CONTENTSIZE_ERROR) throw LogError(where + ": zstd data is corrupt (bad frame header)");
+  if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != size)
+    throw LogError(where + ": zstd frame holds " + std::to_string(declared) + " bytes, the chunk header says " +
+                   std::to_string(size));
+  std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> ctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
+  if (!ctx) throw LogError(where + ": cannot create a zstd decoder");
+  return decodeBounded(
+      packed, size,
+      [&](std::uint8_t* out, std::size_t& out_n, const std::uint8_t* in, std::size_t& in_n) {
+        ZSTD_outBuffer o{out, out_n, 0};
+        ZSTD_inBuffer i{in, in_n, 0};
+        const std::size_t hint = ZSTD_decompressStream(ctx.get(), &o, &i);
+        if (ZSTD_isError(hint)) throw LogError(where + ": zstd data is corrupt (" + ZSTD_getErrorName(hint) + ")");
+        out_n = o.pos;
+        in_n = i.pos;
+        return hint == 0;  // a frame is complete
+      },
+      where, "zstd");
 }
 
 std::vector<std::uint8_t> decompressLz4(std::span<const std::uint8_t> packed, std::uint64_t size,
@@ -73,20 +127,14 @@ std::vector<std::uint8_t> decompressLz4(std::span<const std::uint8_t> packed, st
   if (LZ4F_isError(LZ4F_createDecompressionContext(&raw_ctx, LZ4F_VERSION)))
     throw LogError(where + ": cannot create an lz4 decoder");
   std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> ctx(raw_ctx, LZ4F_freeDecompressionContext);
-  std::vector<std::uint8_t> out(size);
-  std::size_t in_at = 0, out_at = 0;
-  for (;;) {
-    std::size_t in_n = packed.size() - in_at, out_n = out.size() - out_at;
-    const std::size_t hint =
-        LZ4F_decompress(ctx.get(), out.data() + out_at, &out_n, packed.data() + in_at, &in_n, nullptr);
-    if (LZ4F_isError(hint)) throw LogError(where + ": lz4 data is corrupt (" + LZ4F_getErrorName(hint) + ")");
-    in_at += in_n;
-    out_at += out_n;
-    if (hint == 0) break;  // frame complete
-    if (in_n == 0 && out_n == 0) throw LogError(where + ": lz4 data ends early");
-  }
-  if (out_at != size) throw LogError(where + ": lz4 data decompresses to the wrong size");
-  return out;
+  return decodeBounded(
+      packed, size,
+      [&](std::uint8_t* out, std::size_t& out_n, const std::uint8_t* in, std::size_t& in_n) {
+        const std::size_t hint = LZ4F_decompress(ctx.get(), out, &out_n, in, &in_n, nullptr);
+        if (LZ4F_isError(hint)) throw LogError(where + ": lz4 data is corrupt (" + LZ4F_getErrorName(hint) + ")");
+        return hint == 0;  // frame complete
+      },
+      where, "lz4");
 }
 
 }  // namespace
@@ -109,6 +157,10 @@ std::vector<std::uint8_t> compress(Compression compression, std::span<const std:
 
 std::vector<std::uint8_t> decompress(Compression compression, std::span<const std::uint8_t> packed, std::uint64_t size,
                                      const std::string& where) {
+  if (size > maxUncompressed(compression, packed.size()))
+    throw LogError(where + ": implausible uncompressed chunk size " + std::to_string(size) + " for " +
+                   std::to_string(packed.size()) + " bytes of " +
+                   (compression == Compression::none ? "uncompressed" : compressionName(compression)) + " data");
   switch (compression) {
     case Compression::zstd: return decompressZstd(packed, size, where);
     case Compression::lz4: return decompressLz4(packed, size, where);
@@ -306,8 +358,6 @@ ChunkBody readChunkBody(ByteReader& r) {
 
 std::vector<Message> unpackChunk(const ChunkBody& chunk, const std::string& where, std::vector<Schema>* schemas,
                                  std::vector<Channel>* channels) {
-  if (chunk.uncompressed_size > (std::uint64_t{1} << 34))
-    throw LogError(where + ": implausible uncompressed chunk size " + std::to_string(chunk.uncompressed_size));
   const std::vector<std::uint8_t> raw = decompress(chunk.compression, chunk.records, chunk.uncompressed_size, where);
   if (chunk.uncompressed_crc != 0 && crc32(raw) != chunk.uncompressed_crc)
     throw LogError(where + ": chunk CRC mismatch (data corrupt)");

@@ -19,6 +19,12 @@ inline constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r',
 inline constexpr std::size_t kRecordPrefix = 9;           // opcode + uint64 length
 inline constexpr std::size_t kFooterRecordSize = 9 + 20;  // prefix + two uint64 + uint32
 
+// Whether [offset, offset + length) lies inside `size` bytes, without
+// computing the sum (offsets and lengths come from the file: they can wrap).
+constexpr bool rangeFits(std::uint64_t offset, std::uint64_t length, std::uint64_t size) noexcept {
+  return offset <= size && length <= size - offset;
+}
+
 // CRC-32 as zlib and the MCAP spec define it (IEEE 802.3, reflected,
 // polynomial 0xEDB88320, initial and final XOR 0xFFFFFFFF). Chain calls by
 // passing the previous result as `crc`.

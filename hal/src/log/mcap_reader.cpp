@@ -96,7 +96,7 @@ void McapReader::readSummary(std::uint64_t summary_start, std::uint64_t summary_
       case Opcode::metadata_index: {
         const auto offset = body.get<std::uint64_t>();
         const auto length = body.get<std::uint64_t>();
-        if (offset + length > bytes.size() || length < detail::kRecordPrefix)
+        if (!detail::rangeFits(offset, length, bytes.size()) || length < detail::kRecordPrefix)
           body.fail("metadata index points outside the file");
         ByteReader record(bytes.subspan(offset + detail::kRecordPrefix, length - detail::kRecordPrefix),
                           name + ": metadata at offset " + std::to_string(offset));
@@ -117,7 +117,8 @@ const Channel* McapReader::channelByTopic(std::string_view topic) const noexcept
 std::vector<Message> McapReader::readChunk(const ChunkIndex& chunk) const {
   const auto bytes = file_->bytes();
   const std::string where = path_.string() + ": chunk at offset " + std::to_string(chunk.chunk_start_offset);
-  if (chunk.chunk_start_offset + chunk.chunk_length > bytes.size() || chunk.chunk_length < detail::kRecordPrefix)
+  if (!detail::rangeFits(chunk.chunk_start_offset, chunk.chunk_length, bytes.size()) ||
+      chunk.chunk_length < detail::kRecordPrefix)
     throw LogError(where + " lies outside the file");
   ByteReader record(bytes.subspan(chunk.chunk_start_offset, chunk.chunk_length), where);
   if (record.get<std::uint8_t>() != static_cast<std::uint8_t>(Opcode::chunk)) record.fail("not a Chunk record");

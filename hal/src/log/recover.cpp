@@ -1,6 +1,7 @@
 #include "tslam/hal/log/recover.hpp"
 
 #include <algorithm>
+#include <new>
 #include <set>
 
 #include "mcap_io.hpp"
@@ -33,6 +34,8 @@ bool validChunkAt(std::span<const std::uint8_t> bytes, std::uint64_t pos) {
     detail::unpackChunk(chunk, "resync");
     return true;
   } catch (const LogError&) {
+    return false;
+  } catch (const std::bad_alloc&) {
     return false;
   }
 }
@@ -114,6 +117,9 @@ class Recovery {
       }
     } catch (const LogError& e) {
       report_.corrupt.push_back({pos, kRecordPrefix + body_bytes.size(), e.what()});
+      return false;
+    } catch (const std::bad_alloc&) {  // one record too big for this machine: skip it, keep the rest
+      report_.corrupt.push_back({pos, kRecordPrefix + body_bytes.size(), where + ": record too large to hold in memory"});
       return false;
     }
     return true;
