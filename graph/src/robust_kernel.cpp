@@ -13,6 +13,7 @@ double RobustKernel::rho(double s) const {
     case KernelType::kCauchy: return w2 * std::log1p(s / w2);
     case KernelType::kDcs:  // integral of the DCS weight (2 Phi / (Phi + s))^2, continuous at s = Phi
       return s <= width ? s : width * (3.0 * s - width) / (width + s);
+    case KernelType::kOff: return 0.0;
   }
   return s;
 }
@@ -28,6 +29,7 @@ double RobustKernel::weight(double s) const {
       const double scale = 2.0 * width / (width + s);
       return scale * scale;
     }
+    case KernelType::kOff: return 0.0;
   }
   return 1.0;
 }
@@ -37,7 +39,8 @@ KernelType kernelTypeFromName(std::string_view name) {
   if (name == "huber") return KernelType::kHuber;
   if (name == "cauchy") return KernelType::kCauchy;
   if (name == "dcs") return KernelType::kDcs;
-  throw std::invalid_argument("unknown robust kernel '" + std::string(name) + "' (none, huber, cauchy, dcs)");
+  if (name == "off") return KernelType::kOff;
+  throw std::invalid_argument("unknown robust kernel '" + std::string(name) + "' (none, huber, cauchy, dcs, off)");
 }
 
 std::string kernelTypeName(KernelType type) {
@@ -46,6 +49,7 @@ std::string kernelTypeName(KernelType type) {
     case KernelType::kHuber: return "huber";
     case KernelType::kCauchy: return "cauchy";
     case KernelType::kDcs: return "dcs";
+    case KernelType::kOff: return "off";
   }
   return "none";
 }

@@ -2,6 +2,7 @@ tslam_add_test_suite(tslam_graph_tests
   SOURCES
     test_g2o_io.cpp
     test_initialisation.cpp
+    test_loop_consistency.cpp
     test_neighbour_search.cpp
     test_ordering.cpp
     test_pose_graph.cpp

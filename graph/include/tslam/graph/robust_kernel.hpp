@@ -13,6 +13,9 @@ enum class KernelType {
   kCauchy,  // rho(s) = width^2 log(1 + s / width^2)
   kDcs,     // dynamic covariance scaling (Agarwal et al. 2013), width = Phi:
             // the closed form of switchable constraints, for false loop closures
+  kOff,     // rho(s) = 0: a switchable constraint whose switch is held at 0 (a
+            // loop closure the pairwise-consistency check refused; the edge is
+            // kept, so the graph file still shows it)
 };
 
 struct RobustKernel {
@@ -26,7 +29,7 @@ struct RobustKernel {
   double weight(double s) const;
 };
 
-// "none", "huber", "cauchy", "dcs"; throws std::invalid_argument on others.
+// "none", "huber", "cauchy", "dcs", "off"; throws std::invalid_argument on others.
 KernelType kernelTypeFromName(std::string_view name);
 std::string kernelTypeName(KernelType type);
 
