@@ -1,6 +1,7 @@
 tslam_add_module(registration
   SOURCES
     src/cloud_io.cpp
+    src/correlative_matcher.cpp
     src/feature_matching.cpp
     src/feature_registration.cpp
     src/fpfh.cpp

@@ -1,6 +1,7 @@
 tslam_add_test_suite(tslam_registration_tests
   SOURCES
     test_cloud_io.cpp
+    test_correlative_matcher.cpp
     test_features.cpp
     test_filters_normals.cpp
     test_icp.cpp
