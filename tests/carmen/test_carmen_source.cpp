@@ -224,3 +224,45 @@ TEST_CASE("the three real Radish logs replay completely and in order") {
               << "), extrinsic mismatches " << source.extrinsicMismatches() << "\n";
   }
 }
+
+TEST_CASE("a FLASER log whose maximum reading is 50 m: readings at 50 m are no return, dropped and counted") {
+  // A SICK LMS set to 50 m writes 50.00 where it sees nothing; FLASER lines do
+  // not say so, the log's largest reading does.
+  const std::string text =
+      "FLASER 5 1.50 50.00 12.25 50.00 49.80 0 0 0 0 0 0 100.0 nohost 100.0\n"
+      "FLASER 5 50.00 3.00 50.00 50.00 4.00 0.1 0 0 0.1 0 0 100.2 nohost 100.2\n"
+      "ODOM 0 0 0 0 0 0 100.0 nohost 100.0\nODOM 0.1 0 0 0 0 0 100.2 nohost 100.2\n";
+  CarmenSource source(parseLogText(text, "fifty.clf"));
+  REQUIRE(source.maximumRangeFromLog().has_value());
+  CHECK(*source.maximumRangeFromLog() == Approx(50.0));
+  CHECK(source.laserReadings() == 10);
+  CHECK(source.noReturnReadings() == 5);
+  std::vector<std::size_t> points;
+  for (const auto& message : drain(source))
+    if (const auto* scan = std::get_if<LidarScan>(&message)) {
+      points.push_back(scan->points.size());
+      for (const auto& p : scan->points) CHECK(std::hypot(p.x, p.y) < 49.9f);
+    }
+  CHECK(points == std::vector<std::size_t>{3, 2});  // 49.80 m is a return
+  // The 80 m setting: the log's 81.83 readings, as before.
+  CarmenSource intel(parseLogText(std::string(lines::kIntelFlaser) + "\n", "intel.clf"));
+  CHECK(intel.noReturnReadings() + std::get<LidarScan>(drain(intel).back()).points.size() == intel.laserReadings());
+}
+
+TEST_CASE("a ROBOTLASER line's own maximum range is its no-return reading; the log's largest is not used") {
+  LaserRecord line = fourBeamScan();
+  line.max_range_m = 50.0;
+  line.ranges_m = {2.0f, 50.0f, 49.99f, 30.0f};  // 50.00 as a float reading is no return; 49.99 m is a wall
+  CHECK(toLidarScan(line, CarmenSourceConfig{}).points.size() == 3);
+  LogContents log;
+  log.lasers = {line};
+  log.lasers.push_back(fourBeamScan());  // FLASER-like: no maximum of its own, 81.83 at most
+  log.lasers.back().slot = LaserSlot::rear;
+  const auto maximum = fillMaximumRangeFromLog(log);
+  CHECK(maximum.count(LaserSlot::front) == 0);
+  CHECK(maximum.at(LaserSlot::rear) == Approx(81.83));
+  CHECK(*log.lasers[0].max_range_m == 50.0);
+  CHECK(*log.lasers[1].max_range_m == Approx(81.83));
+  CHECK(isNoReturn(49.9995, 50.0));
+  CHECK_FALSE(isNoReturn(49.99, 50.0));
+}

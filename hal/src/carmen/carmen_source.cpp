@@ -28,14 +28,35 @@ bool differs(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 
 }  // namespace
 
+double noReturnRange(const LaserRecord& record, const CarmenSourceConfig& config) {
+  return std::min(config.no_return_range_m, record.max_range_m.value_or(config.no_return_range_m));
+}
+
+bool isNoReturn(double range_m, double no_return_range_m) { return range_m >= no_return_range_m - 1e-3; }
+
+std::map<LaserSlot, double> fillMaximumRangeFromLog(LogContents& log) {
+  std::map<LaserSlot, double> maximum;
+  for (const auto& record : log.lasers) {
+    if (record.max_range_m || record.ranges_m.empty()) continue;
+    const double largest = *std::max_element(record.ranges_m.begin(), record.ranges_m.end());
+    auto [it, inserted] = maximum.try_emplace(record.slot, largest);
+    if (!inserted) it->second = std::max(it->second, largest);
+  }
+  for (auto& record : log.lasers) {
+    const auto it = maximum.find(record.slot);
+    if (!record.max_range_m && it != maximum.end() && it->second > 0.0) record.max_range_m = it->second;
+  }
+  return maximum;
+}
+
 LidarScan toLidarScan(const LaserRecord& record, const CarmenSourceConfig& config) {
-  const double max_range = std::min(config.no_return_range_m, record.max_range_m.value_or(config.no_return_range_m));
+  const double max_range = noReturnRange(record, config);
   LidarScan scan;
   scan.stamp = record.stamp;
   scan.points.reserve(record.ranges_m.size());
   for (std::size_t i = 0; i < record.ranges_m.size(); ++i) {
     const double range = record.ranges_m[i];
-    if (range <= config.min_range_m || range >= max_range) continue;
+    if (range <= config.min_range_m || isNoReturn(range, max_range)) continue;
     const double angle = record.start_angle_rad + static_cast<double>(i) * record.angular_resolution_rad;
     LidarPoint p;
     p.x = static_cast<float>(range * std::cos(angle));
@@ -77,6 +98,9 @@ CarmenSource::CarmenSource(LogContents log, CarmenSourceConfig config) : log_(st
   odometry_from_laser_ =
       config_.odometry == Odometry::laser_lines || (config_.odometry == Odometry::automatic && log_.odometry.empty());
   retiming_ = retimeInFileOrder(log_, config_.retime_window_lines);
+  const auto maximum = fillMaximumRangeFromLog(log_);
+  if (const auto it = maximum.find(config_.laser); it != maximum.end() && it->second > 0.0)
+    maximum_from_log_m_ = it->second;
   chooseExtrinsic();
   buildEvents();
 }
@@ -117,6 +141,10 @@ void CarmenSource::buildEvents() {
     }
     events_.push_back({record.stamp, Kind::laser_scan, i});
     ++scans_;
+    const double no_return_m = noReturnRange(record, config_);
+    laser_readings_ += record.ranges_m.size();
+    no_return_readings_ += static_cast<std::size_t>(std::count_if(
+        record.ranges_m.begin(), record.ranges_m.end(), [&](float r) { return isNoReturn(r, no_return_m); }));
   }
   // Stamp order; at equal stamps odometry first, so a scan finds its pose.
   std::stable_sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) {

@@ -48,7 +48,7 @@ struct LaserRecord {
   Time logged_stamp{};  // ipc timestamp as written in the log
   double start_angle_rad = 0.0;
   double angular_resolution_rad = 0.0;
-  std::optional<double> max_range_m;  // given by ROBOTLASER/RAWLASER lines only
+  std::optional<double> max_range_m;  // given by ROBOTLASER/RAWLASER lines (FLASER: see fillMaximumRangeFromLog)
   std::vector<float> ranges_m;
   std::vector<float> remissions;  // empty or one per range
   // The laser's and the robot's pose in the odometry (or corrected) frame;

@@ -5,6 +5,8 @@
 // (retimeInFileOrder), which is the logged order on a log stamped steadily. The laser's mounting is given by
 // T_robot_laser().
 #include <filesystem>
+#include <map>
+#include <optional>
 
 #include "tslam/hal/carmen/carmen_log.hpp"
 #include "tslam/hal/source.hpp"
@@ -19,9 +21,12 @@ struct CarmenSourceConfig {
   // (FLASER odom_x/y/theta, ROBOTLASER robot_pose), which is the odometry at
   // the scan's own time.
   enum class Odometry : std::uint8_t { automatic, odom_lines, laser_lines } odometry = Odometry::automatic;
-  // FLASER/RLASER lines do not state the laser's maximum range: readings at or
-  // beyond this are "no return" (a SICK LMS reaches 80 m; logs write 81.83 or
-  // 81.91 for nothing seen). Lines with maximum_range use the smaller of both.
+  // A reading at the scan's own maximum range is "no return" (nothing seen),
+  // not a point: ROBOTLASER/RAWLASER lines state that maximum; FLASER/RLASER
+  // lines do not, and CarmenSource takes the log's largest reading of that
+  // laser for it (a SICK LMS set to 50 m writes 50.00 for nothing seen; the
+  // 80 m setting writes 81.83 or 81.91). Readings at or beyond this bound are
+  // no return whatever the line says (a SICK LMS reaches 80 m at most).
   double no_return_range_m = 80.0;
   // Readings at or below this are dropped (0 = no echo on some lasers).
   double min_range_m = 0.0;
@@ -31,9 +36,23 @@ struct CarmenSourceConfig {
   std::size_t retime_window_lines = 25;
 };
 
+// The range at and beyond which a reading of this line is no return: the
+// line's maximum_range (or the one CarmenSource filled in), at most
+// config.no_return_range_m.
+double noReturnRange(const LaserRecord& record, const CarmenSourceConfig& config);
+// Whether a reading is no return (within 1 mm of noReturnRange: logs write
+// ranges with 2-3 decimals, and the float reading of "50.00" is not exactly 50).
+bool isNoReturn(double range_m, double no_return_range_m);
+
 // One scan line as a planar cloud in the laser frame, without the readings
 // that are not returns. Intensity is the remission when the line has one.
 LidarScan toLidarScan(const LaserRecord& record, const CarmenSourceConfig& config);
+
+// Lines that do not state their maximum range (FLASER/RLASER) get their
+// laser's largest reading in the log as max_range_m: on a real log that value
+// is the no-return one, written thousands of times (intel: 81.83, 68,313
+// readings). Returns each laser's filled-in maximum.
+std::map<LaserSlot, double> fillMaximumRangeFromLog(LogContents& log);
 OdometryPose toOdometryPose(const OdometryRecord& record);
 // From the robot pose embedded in a laser line; nullopt if it has none.
 std::optional<OdometryPose> toOdometryPose(const LaserRecord& record);
@@ -61,6 +80,12 @@ class CarmenSource final : public MessageSource {
   const RetimeStats& retiming() const noexcept { return retiming_; }
 
   const LogContents& log() const noexcept { return log_; }
+  // Readings of the chosen laser dropped as no return (at the scan's maximum
+  // range, see CarmenSourceConfig::no_return_range_m), of all its readings.
+  std::size_t noReturnReadings() const noexcept { return no_return_readings_; }
+  std::size_t laserReadings() const noexcept { return laser_readings_; }
+  // The chosen laser's maximum taken from the log (FLASER/RLASER lines), if any.
+  std::optional<double> maximumRangeFromLog() const noexcept { return maximum_from_log_m_; }
   std::size_t scanCount() const noexcept { return scans_; }
   std::size_t odometryCount() const noexcept { return odometry_; }
   bool odometryFromLaserLines() const noexcept { return odometry_from_laser_; }
@@ -85,6 +110,8 @@ class CarmenSource final : public MessageSource {
   std::size_t delivered_scans_ = 0, delivered_odometry_ = 0;
   std::optional<Time> last_scan_, last_odometry_;
   std::size_t extrinsic_mismatches_ = 0;
+  std::size_t no_return_readings_ = 0, laser_readings_ = 0;
+  std::optional<double> maximum_from_log_m_;
   RetimeStats retiming_;
   bool odometry_from_laser_ = false;
 };
