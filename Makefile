@@ -27,7 +27,7 @@ build: deps
 demo: deps
 	cmake --preset release
 	cmake --build --preset release -j $(JOBS) --target tunnelslam
-	./build/release/app/tunnelslam run $(DEMO_ARGS)
+	./build/release/app/tunnelslam run --overwrite $(DEMO_ARGS)
 
 test: build
 	ctest --preset $(PRESET)

@@ -139,6 +139,22 @@ void writeCarmenReport(const std::filesystem::path& path, const hal::carmen::Car
 }
 
 // A log the pipeline cannot run on is an error, not an empty run.
+// A bursty logger writes a few lines out of order (intel: 631 of 13,630
+// laser lines stamped before the line above them); a log whose stamps run
+// backwards, repeat or are shuffled would replay as a scrambled or empty
+// survey and still "succeed".
+void requireForwardStamps(const hal::carmen::LogContents& log) {
+  constexpr double kMaxNotForward = 0.25;
+  std::size_t steps = 0, not_forward = 0;
+  for (std::size_t i = 1; i < log.lasers.size(); ++i, ++steps)
+    if (log.lasers[i].logged_stamp <= log.lasers[i - 1].logged_stamp) ++not_forward;
+  if (steps > 0 && static_cast<double>(not_forward) > kMaxNotForward * static_cast<double>(steps))
+    throw hal::carmen::CarmenLogError(
+        log.path.string() + ": the laser stamps do not run forward: " + std::to_string(not_forward) + " of " +
+        std::to_string(steps) + " laser lines are stamped at or before the line above them (reversed, repeated or " +
+        "shuffled stamps); at most 25% may be");
+}
+
 void requireReplayable(const hal::carmen::CarmenSource& source) {
   const auto& log = source.log();
   const std::string truncated = log.truncated ? " (" + log.bad_lines.back().reason + ")" : "";
@@ -149,6 +165,7 @@ void requireReplayable(const hal::carmen::CarmenSource& source) {
   if (source.odometryCount() < 2)
     throw hal::carmen::CarmenLogError(log.path.string() + ": no odometry (ODOM lines, or odometry in the laser lines)" +
                                       truncated);
+  requireForwardStamps(log);
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "commands.hpp"
@@ -27,6 +28,26 @@ CLI::Validator numberCheck(const std::string& name, const std::string& wanted, b
 }
 
 }  // namespace
+
+std::string controlCharacterIn(const std::string& path) {
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const auto c = static_cast<unsigned char>(path[i]);
+    if (c < 0x20 || c == 0x7f) {
+      char code[8];
+      std::snprintf(code, sizeof code, "0x%02x", c);
+      return std::string("contains the control character ") + code + " at position " + std::to_string(i) +
+             " (an unterminated quote or a stray newline?)";
+    }
+  }
+  return {};
+}
+
+const CLI::Validator kOutputPath = CLI::Validator(
+    [](std::string& text) {
+      if (text.empty()) return std::string("is empty");
+      return controlCharacterIn(text);
+    },
+    "PATH");
 
 const CLI::Validator kPositive = numberCheck("POSITIVE", "> 0", [](double v) { return v > 0.0; });
 const CLI::Validator kNonNegative = numberCheck("NONNEGATIVE", ">= 0", [](double v) { return v >= 0.0; });

@@ -729,7 +729,8 @@ void addCalibrateCommand(CLI::App& app) {
   h->add_option("--kernel", he->kernel, "robust kernel: huber | cauchy | none")
       ->check(CLI::IsMember({"huber", "cauchy", "none"}));
   h->add_option("--min-pairs", he->solver.min_pairs, "usable pairs needed")->check(kPositive);
-  h->add_option("--out", he->out, "also write the output to this file");
+  h->add_option("--out", he->out, "also write the output to this file")
+      ->check(kOutputPath);
   h->callback([he] { runHandEye(*he); });
 
   auto tr = std::make_shared<TrackerOptions>();
@@ -746,7 +747,8 @@ void addCalibrateCommand(CLI::App& app) {
   t->add_option("--sensor-radius", tr->model.sensor.circle_radius_m, "expected sensor circle radius, metres (check)");
   t->add_option("--max-rms", tr->model.max_fit_rms_m, "a feature fitting worse than this is an error, metres")
       ->check(kPositive);
-  t->add_option("--out", tr->out, "also write the output to this file");
+  t->add_option("--out", tr->out, "also write the output to this file")
+      ->check(kOutputPath);
   t->callback([tr] { runTracker(*tr); });
 }
 

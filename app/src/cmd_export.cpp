@@ -23,7 +23,8 @@ void addExportCommand(CLI::App& app) {
                   "fixed monitors: CSV with id, reading_uSv_h and x,y,z or chainage_m (default: DIR/sim/monitors.csv)")
       ->check(CLI::ExistingFile)
       ->type_name("FILE");
-  cmd->add_option("--out", args->out_dir, "output folder (default: the run folder)")->type_name("DIR");
+  cmd->add_option("--out", args->out_dir, "output folder (default: the run folder)")
+      ->check(kOutputPath)->type_name("DIR");
   cmd->add_option("--radius", args->criterion.radius_m, "metres: readings this close to a monitor are compared")
       ->check(kPositive)
       ->capture_default_str();

@@ -1,6 +1,7 @@
 // tunnelslam graph optimize: read a g2o pose graph, optimise it with our
 // sparse Levenberg-Marquardt, write the result and print the figures.
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -67,6 +68,12 @@ void runOptimize(const OptimizeArgs& a) {
   options.max_iterations = a.max_iterations;
   const graph::OptimizeSummary s = g.optimize(options);
   const double F = graph::sesyncObjective(g, original_weights);
+  // An overflowing or NaN solution is no solution: say so and write nothing.
+  if (!std::isfinite(s.chi2_initial) || !std::isfinite(s.chi2_final) || !std::isfinite(F))
+    throw CommandFailure(a.input + ": the optimisation is not finite (chi2 " + std::to_string(s.chi2_initial) + " -> " +
+                         std::to_string(s.chi2_final) + ", SE-Sync F " + std::to_string(F) +
+                         "): information matrices or measurements too large for double precision?" +
+                         (a.output.empty() ? "" : " " + a.output + " not written"));
   if (!a.output.empty()) {
     try {
       graph::writeG2o(std::filesystem::path(a.output), g);
@@ -119,7 +126,8 @@ void addGraphCommand(CLI::App& app) {
   auto* cmd = graph_cmd->add_subcommand("optimize", "optimise a g2o pose graph with our sparse Levenberg-Marquardt");
   auto args = std::make_shared<OptimizeArgs>();
   cmd->add_option("input", args->input, "g2o file (VERTEX_SE2/SE3:QUAT, EDGE_SE2/SE3:QUAT, FIX)")->required();
-  cmd->add_option("-o,--output", args->output, "write the optimised graph here (g2o)")->type_name("OUT.g2o");
+  cmd->add_option("-o,--output", args->output, "write the optimised graph here (g2o)")
+      ->check(kOutputPath)->type_name("OUT.g2o");
   cmd->add_option("--robust", args->robust, "robust kernel (see --robust-edges)")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "dcs"}))
       ->capture_default_str();

@@ -208,11 +208,18 @@ void runExport(const ExportArgs& args) {
   if (channel.message_encoding == lg::kJsonEncoding) {
     if (args.out.empty() || args.out == "-") {
       lg::writeChannelCsv(reader, channel, std::cout);
+      if (!std::cout.flush()) throw CommandFailure("log export: writing to standard output failed (disk full?)");
       return;
     }
     std::ofstream file(args.out);
     if (!file) throw CommandFailure("log export: cannot write " + args.out);
     const auto rows = lg::writeChannelCsv(reader, channel, file);
+    file.close();
+    if (!file) {  // a full disk: a cut CSV would pass for a shorter channel
+      std::error_code ec;
+      if (fs::is_regular_file(args.out, ec)) fs::remove(args.out, ec);  // never a device (/dev/full)
+      throw CommandFailure("log export: writing " + args.out + " failed (disk full?); an incomplete file is removed");
+    }
     std::cout << "log export: " << rows << " rows of " << channel.topic << " to " << args.out << "\n";
     return;
   }
@@ -278,7 +285,8 @@ void addExport(CLI::App& log) {
   cmd->add_option("FILE", args->file, "an MCAP field log")->required()->check(CLI::ExistingFile);
   cmd->add_option("--channel", args->channel, "topic, e.g. /imu or imu (see `log info`)")->required();
   cmd->add_option("-o,--out", args->out,
-                  "CSV file (default: stdout) or, for clouds, a folder (default: <log stem>_<topic>)");
+                  "CSV file (default: stdout) or, for clouds, a folder (default: <log stem>_<topic>)")
+      ->check(kOutputPath);
   cmd->add_option("--format", args->format, "cloud file format")
       ->check(CLI::IsMember({"ply", "pcd"}))
       ->capture_default_str();
@@ -294,7 +302,8 @@ void addRecover(CLI::App& log) {
   auto* cmd = log.add_subcommand(
       "recover", "rebuild a complete log from a cut or corrupt one: every chunk whose CRC holds is kept");
   cmd->add_option("IN", args->in, "the damaged log")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--out", args->out, "the rebuilt log")->required();
+  cmd->add_option("-o,--out", args->out, "the rebuilt log")
+      ->check(kOutputPath)->required();
   cmd->add_option("--compression", args->compression, "chunk compression of the output")
       ->check(CLI::IsMember({"zstd", "lz4", "none"}))
       ->capture_default_str();
@@ -303,7 +312,14 @@ void addRecover(CLI::App& log) {
       throw CommandFailure("log recover: the output must not be the input");
     lg::McapWriterOptions options;
     options.compression = lg::compressionFromName(args->compression);
-    printRecovery(lg::recoverLog(args->in, args->out, options), args->in, args->out);
+    const lg::RecoveryReport report = lg::recoverLog(args->in, args->out, options);
+    printRecovery(report, args->in, args->out);
+    if (report.messages == 0) {  // an empty log is no recovery: leave no file that looks like one
+      std::error_code ec;
+      if (fs::is_regular_file(args->out, ec)) fs::remove(args->out, ec);
+      throw CommandFailure("log recover: nothing recovered from " + args->in + " (no complete chunk or message); " +
+                           args->out + " not written");
+    }
   });
 }
 
@@ -355,6 +371,7 @@ void addRecordCommand(CLI::App& app) {
       ->type_name("FILE")
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out_dir, "folder of the log, unless log.folder is set")
+      ->check(kOutputPath)
       ->type_name("DIR")
       ->capture_default_str();
   cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")

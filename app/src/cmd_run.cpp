@@ -49,6 +49,7 @@ struct RunArgs {
   bool no_export = false;
   bool self_test = false;
   bool resume = false;
+  bool overwrite = false;
 };
 
 Config configFor(const RunArgs& args) {
@@ -145,8 +146,30 @@ std::jthread watchStop(service::OnboardService& onboard, hal::devices::DeviceSou
   });
 }
 
+// A second run into a folder would leave the first run's keyframe files
+// beside its own: a non-empty folder is refused unless --overwrite (which
+// empties it) or --resume (which continues what is there).
+void prepareOutputFolder(const std::filesystem::path& out_dir, bool overwrite, bool resume) {
+  namespace fs = std::filesystem;
+  if (const std::string bad = controlCharacterIn(out_dir.string()); !bad.empty())
+    throw CommandFailure("output folder '" + out_dir.string() + "' " + bad);
+  std::error_code ec;
+  if (!fs::exists(out_dir, ec)) return;
+  if (!fs::is_directory(out_dir, ec)) throw CommandFailure(out_dir.string() + ": exists and is not a folder");
+  if (resume || fs::is_empty(out_dir, ec)) return;
+  if (!overwrite)
+    throw CommandFailure(out_dir.string() +
+                         ": the output folder is not empty (a previous run?): --overwrite replaces it, --resume "
+                         "continues an interrupted survey in it");
+  const fs::path canonical = fs::weakly_canonical(out_dir, ec);
+  if (canonical == canonical.root_path() || canonical == fs::current_path(ec))
+    throw CommandFailure(out_dir.string() + ": --overwrite will not empty the root or the current folder");
+  for (const auto& entry : fs::directory_iterator(out_dir)) fs::remove_all(entry.path());
+}
+
 void runCommand(const RunArgs& args) {
   Config config = configFor(args);
+  prepareOutputFolder(config.run.out_dir, args.overwrite, args.resume);
   std::signal(SIGINT, onStopSignal);
   std::signal(SIGTERM, onStopSignal);
   SurveyOptions options;
@@ -179,6 +202,13 @@ void runCommand(const RunArgs& args) {
   }
   if (!args.no_export) exportResults(options.out_dir);
   std::cout << "outputs in " << options.out_dir.string() << "/\n";
+  if (g_stop_requested.load())
+    throw CommandFailure("stopped by a signal: the outputs in " + options.out_dir.string() +
+                             " are written and marked partial (summary.json: stopped_early)",
+                         kInterrupted);
+  if (recorder && recorder->stats().stopped)
+    throw CommandFailure("the survey completed, but the field log is incomplete: " + recorder->stats().stop_reason,
+                         kLogIncomplete);
 }
 
 }  // namespace
@@ -190,7 +220,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--config", args->config_file, "configuration file (see `tunnelslam config --print-defaults`)")
       ->type_name("FILE")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--out", args->out_dir, "output folder (default: run.out_dir, ./tunnelslam-run)")->type_name("DIR");
+  cmd->add_option("--out", args->out_dir, "output folder (default: run.out_dir, ./tunnelslam-run)")
+      ->check(kOutputPath)->type_name("DIR");
   cmd->add_option("--world", args->world, "simulated world, overrides sim.world")
       ->check(CLI::IsMember({"ring", "room", "city"}));
   cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")
@@ -213,8 +244,11 @@ void addRunCommand(CLI::App& app) {
                 "skip `tunnelslam export` (radiation map, plots, report.html) at the end");
   cmd->add_flag("--self-test", args->self_test,
                 "check the configuration, disk, clock and every configured device first; exit 1 if one fails");
-  cmd->add_flag("--resume", args->resume,
-                "continue an interrupted survey in the output folder from its checkpoint (resume.json)");
+  auto* resume = cmd->add_flag("--resume", args->resume,
+                               "continue an interrupted survey in the output folder from its checkpoint (resume.json)");
+  cmd->add_flag("--overwrite", args->overwrite,
+                "empty a non-empty output folder first (without it, or --resume, a non-empty folder is refused)")
+      ->excludes(resume);
   cmd->add_flag_callback(
       "--service",
       [args] {

@@ -45,7 +45,8 @@ void addSimCommand(CLI::App& app) {
   cmd->add_option("--duration", o->duration, "seconds of survey (default: the config's sim.duration_s)")
       ->check(kPositive);
   cmd->add_option("--seed", o->seed, "seed (default: the config's sim.seed)");
-  cmd->add_option("--out", o->out, "output folder")->capture_default_str();
+  cmd->add_option("--out", o->out, "output folder")
+      ->check(kOutputPath)->capture_default_str();
   cmd->add_option("--config", o->config_file, "YAML configuration file (its `sim` section)")->type_name("FILE");
   cmd->add_flag("--streams", o->streams, "also run every sensor stream and report counts and speed");
   cmd->add_option("--log", o->log, "record every sensor stream to this field log (LIDAR as raw packets; config `log`)")
@@ -72,8 +73,14 @@ void addSimCommand(CLI::App& app) {
       std::cout << "sim: " << config.sim.world << " world, " << config.sim.duration_s << " s, seed " << config.sim.seed
                 << ": wrote groundtruth.tum, landmarks.yaml, monitors.csv, monitors_truth.csv, world.yaml to " << o->out
                 << "\n";
-      if (!o->log.empty()) std::cout << formatRecorderStats(recordSource(s, o->log, config.log, simulatorSite(s)));
+      if (!o->log.empty()) {
+        const auto stats = recordSource(s, o->log, config.log, simulatorSite(s));
+        std::cout << formatRecorderStats(stats);
+        if (stats.stopped) throw CommandFailure("sim --log: the field log is incomplete: " + stats.stop_reason, kLogIncomplete);
+      }
       if (o->streams && o->log.empty()) runStreams(s);
+    } catch (const CommandFailure&) {
+      throw;
     } catch (const std::invalid_argument& e) {
       throw CommandFailure(std::string("invalid simulator configuration: ") + e.what());
     } catch (const std::runtime_error& e) {

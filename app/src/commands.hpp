@@ -7,8 +7,11 @@
 
 namespace tslam::app::cli {
 
-// Exit codes of every command.
-enum ExitCode : int { kOk = 0, kFailure = 1, kUsage = 2 };
+// Exit codes of every command (docs/formats.md, "Exit codes"): 0 complete;
+// 1 an error; 2 a usage error; 3 completed, but the field log is incomplete
+// (the recorder stopped: disk full, file too large, write error); 130
+// stopped by a signal, the outputs written and marked partial.
+enum ExitCode : int { kOk = 0, kFailure = 1, kUsage = 2, kLogIncomplete = 3, kInterrupted = 130 };
 
 class CommandFailure : public std::runtime_error {
  public:
@@ -44,5 +47,10 @@ std::string versionText();
 // with both ends of its range).
 extern const CLI::Validator kPositive;
 extern const CLI::Validator kNonNegative;
+// An output file or folder: not empty, and no control characters (a newline
+// from an unterminated quote would make a folder named "abc\n").
+extern const CLI::Validator kOutputPath;
+// What is wrong with `path` as an output name ("" if nothing).
+std::string controlCharacterIn(const std::string& path);
 
 }  // namespace tslam::app::cli

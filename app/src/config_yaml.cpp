@@ -267,10 +267,15 @@ Config parseConfig(const std::string& yaml_text, const std::string& source, Conf
 }
 
 Config loadConfig(const std::filesystem::path& path, Config base) {
+  // A folder opens as a stream that reads nothing: it would check as an empty, valid file.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError({path.string() + ": is a directory, not a configuration file"});
   std::ifstream in(path);
   if (!in) throw ConfigError({path.string() + ": cannot open configuration file"});
   std::stringstream text;
   text << in.rdbuf();
+  if (in.bad()) throw ConfigError({path.string() + ": read error"});
   return parseConfig(text.str(), path.string(), std::move(base));
 }
 

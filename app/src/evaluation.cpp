@@ -24,18 +24,24 @@ std::string readText(const std::filesystem::path& path) {
   return s.str();
 }
 
+std::string where(const std::string& source, std::size_t line) { return source + ":" + std::to_string(line) + ": "; }
+
 // The fields of every non-comment line, with its line number.
 struct TextLine {
   std::size_t number = 0;
   std::vector<std::string> fields;
 };
-std::vector<TextLine> dataLines(const std::string& text) {
+std::vector<TextLine> dataLines(const std::string& text, const std::string& source) {
   std::vector<TextLine> lines;
   std::istringstream in(text);
   std::string line;
   for (std::size_t number = 1; std::getline(in, line); ++number) {
     const auto first = line.find_first_not_of(" \t\r");
     if (first == std::string::npos || line[first] == '#') continue;
+    // A last line without its line end is where a copy or a write was cut:
+    // its last number may be a prefix of the one written.
+    if (in.eof())
+      throw EvaluationError(where(source, number) + "truncated: the file ends mid-line (no line end after the last record)");
     TextLine t{number, {}};
     std::istringstream fields(line);
     for (std::string f; fields >> f;) t.fields.push_back(f);
@@ -43,8 +49,6 @@ std::vector<TextLine> dataLines(const std::string& text) {
   }
   return lines;
 }
-
-std::string where(const std::string& source, std::size_t line) { return source + ":" + std::to_string(line) + ": "; }
 
 double number(const std::string& text, const std::string& source, std::size_t line, const char* what) {
   double value = 0.0;
@@ -165,7 +169,7 @@ std::size_t partnerOf(std::size_t i, const std::vector<PosePair>& pairs, const s
 
 Trajectory parseTumTrajectory(const std::string& text, const std::string& source) {
   Trajectory trajectory;
-  for (const TextLine& line : dataLines(text)) {
+  for (const TextLine& line : dataLines(text, source)) {
     if (line.fields.size() != 8)
       throw EvaluationError(where(source, line.number) + "expected 8 fields (timestamp tx ty tz qx qy qz qw), found " +
                             std::to_string(line.fields.size()));
@@ -215,6 +219,7 @@ std::string formatTumTrajectory(const Trajectory& trajectory) {
 void writeTumTrajectory(const std::filesystem::path& path, const Trajectory& trajectory) {
   std::ofstream out(path, std::ios::binary);
   out << formatTumTrajectory(trajectory);
+  out.close();  // the last buffer reaches the file here: a full disk fails here
   if (!out) throw EvaluationError(path.string() + ": cannot write");
 }
 
@@ -327,6 +332,13 @@ AteResult computeAte(const Trajectory& truth, const Trajectory& estimate, Alignm
 
 std::vector<DistanceBin> errorVersusDistance(const AteResult& ate, double bin_m) {
   if (!(bin_m > 0.0)) throw EvaluationError("distance bin must be positive");
+  // One bin per bin_m of the path: a tiny bin must not allocate a bin per nanometre.
+  constexpr double kMaxBins = 1e6;
+  double travelled_m = 0.0;
+  for (const AteSample& s : ate.samples) travelled_m = std::max(travelled_m, s.distance_travelled_m);
+  if (!std::isfinite(travelled_m) || travelled_m / bin_m > kMaxBins)
+    throw EvaluationError("distance bin " + std::to_string(bin_m) + " m makes " + std::to_string(travelled_m / bin_m) +
+                          " bins over the " + std::to_string(travelled_m) + " m travelled (at most 1000000)");
   std::vector<std::vector<double>> errors;
   for (const AteSample& s : ate.samples) {
     const auto bin = static_cast<std::size_t>(s.distance_travelled_m / bin_m);
@@ -386,7 +398,7 @@ RpeResult computeRpe(const Trajectory& truth, const Trajectory& estimate, double
 
 std::vector<Relation> parseRelations(const std::string& text, const std::string& source) {
   std::vector<Relation> relations;
-  for (const TextLine& line : dataLines(text)) {
+  for (const TextLine& line : dataLines(text, source)) {
     if (line.fields.size() != 8)
       throw EvaluationError(where(source, line.number) +
                             "expected 8 fields (timestamp1 timestamp2 x y z roll pitch yaw), found " +

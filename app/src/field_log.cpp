@@ -1,6 +1,7 @@
 #include "tslam/app/field_log.hpp"
 
 #include <iomanip>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -147,7 +148,20 @@ SurveyInput replayInput(hal::log::ReplaySource& source) {
 
 SurveySummary runReplaySurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options) {
   hal::log::ReplaySource source(log);
-  return runSurvey(config, replayInput(source), options);
+  SurveySummary summary = runSurvey(config, replayInput(source), options);
+  std::uint64_t decoded = 0, undecodable = 0;
+  for (const hal::StreamHealth& stream : source.health()) {
+    decoded += stream.health.messages;
+    undecodable += stream.health.garbage;
+  }
+  // A log of nothing but garbage would otherwise "succeed" with 0 keyframes.
+  if (decoded == 0 && undecodable > 0)
+    throw LogError(log.string() + ": every one of its " + std::to_string(undecodable) +
+                   " sensor messages failed to decode: nothing was surveyed");
+  if (undecodable > 0)
+    std::cerr << "warning: " << log.string() << ": " << undecodable << " of " << decoded + undecodable
+              << " sensor messages failed to decode and were skipped\n";
+  return summary;
 }
 
 }  // namespace tslam::app

@@ -114,6 +114,7 @@ void writeKeyframeTable(const std::filesystem::path& path, const Pipeline& pipel
         << ',' << C(0, 1) << ',' << C(0, 2) << ',' << C(1, 1) << ',' << C(1, 2) << ',' << C(2, 2) << ',' << e.x() << ','
         << e.y() << ',' << e.z() << ',' << kf.door_id << '\n';
   }
+  out.close();  // the last buffer reaches the file here: a full disk fails here
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
@@ -122,6 +123,7 @@ void writeRadiationReadings(const std::filesystem::path& path, const std::vector
   out << "t,counts,interval_s,dose_rate_uSv_h\n" << std::setprecision(12);
   for (const auto& r : readings)
     out << hal::toSeconds(r.stamp) << ',' << r.counts << ',' << r.interval_s << ',' << r.dose_rate_uSv_h << '\n';
+  out.close();
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
@@ -139,7 +141,10 @@ void writeResults(const std::filesystem::path& dir, const Pipeline& pipeline, co
   graph::writeG2o(dir / "graph.g2o", graphForExport(pipeline.graph()));
   writeKeyframeTable(dir / "keyframes.csv", pipeline);
   writeRadiationReadings(dir / "radiation_readings.csv", pipeline.radiation());
-  std::ofstream(dir / "config.yaml") << toYaml(config);
+  std::ofstream config_file(dir / "config.yaml");
+  config_file << toYaml(config);
+  config_file.close();
+  if (!config_file) throw std::runtime_error("cannot write " + (dir / "config.yaml").string());
 }
 
 // The resume checkpoint: the last keyframe's optimised pose, with the graph
@@ -335,6 +340,7 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
       j["error"][stage] = {{"rms_m", e.rms_m}, {"max_m", e.max_m}, {"final_m", e.final_m}};
   std::ofstream out(path);
   out << std::setw(2) << j << "\n";
+  out.close();
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 

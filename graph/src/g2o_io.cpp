@@ -208,7 +208,14 @@ void writePose(std::ostream& out, const Eigen::Isometry3d& T, Dimension d) {
 G2oFile readG2o(std::istream& in, const std::string& source) {
   Reader reader(source);
   std::string text;
-  for (std::size_t number = 1; std::getline(in, text); ++number) reader.line(number, text);
+  for (std::size_t number = 1; std::getline(in, text); ++number) {
+    // A last line without its line end is where a copy or a write was cut:
+    // its last number may be a prefix of the one written ("0.12" of "0.125").
+    if (in.eof() && text.find_first_not_of(" \t\r") != std::string::npos)
+      throw G2oError(source + ":" + std::to_string(number) +
+                     ": truncated: the file ends mid-line (no line end after the last record)");
+    reader.line(number, text);
+  }
   if (in.bad()) throw G2oError(source + ": read error");
   return reader.finish();
 }
@@ -244,6 +251,7 @@ void writeG2o(const std::filesystem::path& path, const PoseGraph& graph) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path.string() + ": cannot write");
   writeG2o(out, graph);
+  out.close();  // the last buffer reaches the file here: a full disk fails here
   if (!out) throw std::runtime_error(path.string() + ": write failed");
 }
 

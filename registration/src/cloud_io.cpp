@@ -28,7 +28,12 @@ void writeCloud(const std::filesystem::path& path, const PointCloud& cloud, Clou
     case CloudFormat::KittiBin: detail::writeKitti(out, cloud); break;
   }
   out.close();
-  if (!out) detail::fail(path, "write failed (disk full?)");
+  if (!out) {
+    // A cut file would read as a smaller cloud, or fail later far from here.
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);  // never a device
+    detail::fail(path, "write failed (disk full?); an incomplete file is removed");
+  }
 }
 
 }  // namespace tslam::registration

@@ -124,6 +124,7 @@ void McapWriter::closeChunk() {
     w.endRecord(mi);
   }
   index.message_index_length = file_offset_ + out_.size() - indexes_start;
+  for (const auto& [channel_id, entries] : chunk_index_) undrained_[channel_id] += entries.size();
   chunk_indexes_.push_back(std::move(index));
   ++stats_.chunk_count;
   chunk_.clear();
@@ -142,6 +143,8 @@ void McapWriter::drain() {
   }
   file_offset_ += out_.size();
   out_.clear();
+  for (const auto& [channel_id, count] : undrained_) on_disk_[channel_id] += count;
+  undrained_.clear();
 }
 
 void McapWriter::flush() {

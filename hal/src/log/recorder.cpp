@@ -2,7 +2,9 @@
 
 #include <sys/statvfs.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 
 namespace tslam::hal::log {
@@ -146,6 +148,7 @@ void Recorder::writeItem(const Item& item) {
     ++stats_.dropped;
     return;
   }
+  std::uint64_t accepted_before = UINT64_MAX;  // the writer's message count before this message
   try {
     rotateIfDue(item.stamp_ns);
     writePendingMetadata();
@@ -165,6 +168,7 @@ void Recorder::writeItem(const Item& item) {
       m.data = encodeMessage(*sensor);
     else
       m.data.assign(std::get<std::string>(item.payload).begin(), std::get<std::string>(item.payload).end());
+    accepted_before = writer_->statistics().message_count;
     writer_->write(m);
     if (!file_has_messages_) file_first_stamp_ns_ = item.stamp_ns;
     file_has_messages_ = true;
@@ -173,10 +177,15 @@ void Recorder::writeItem(const Item& item) {
     ++stats_.written;
     stats_.bytes = closed_files_bytes_ + writer_->sizeEstimate();
   } catch (const LogError& e) {
+    // The writer may hold the message (its chunk failed to reach the file):
+    // counted as written here, closing the file moves the lost ones to dropped.
+    const bool accepted = writer_ && writer_->statistics().message_count > accepted_before;
+    {
+      std::lock_guard lock(mutex_);
+      ++(accepted ? stats_.channels[item.channel].written : stats_.channels[item.channel].dropped);
+      ++(accepted ? stats_.written : stats_.dropped);
+    }
     stop(std::string("recording stopped: ") + e.what());
-    std::lock_guard lock(mutex_);
-    ++stats_.channels[item.channel].dropped;
-    ++stats_.dropped;
   }
 }
 
@@ -238,6 +247,7 @@ void Recorder::closeFile() {
     std::lock_guard lock(mutex_);
     if (!stats_.stopped) stats_.stop_reason = std::string("recording stopped: ") + e.what();
     stats_.stopped = true;
+    countUnwrittenAsDropped();
   }
   closed_files_bytes_ += writer_->sizeEstimate();
   {
@@ -245,6 +255,23 @@ void Recorder::closeFile() {
     stats_.bytes = closed_files_bytes_;
   }
   writer_.reset();
+}
+
+// After a write error: the messages counted as written whose chunk never
+// reached the file (the disk filled, the file grew past its limit) were lost.
+void Recorder::countUnwrittenAsDropped() {
+  for (std::size_t handle = 0; handle < file_channel_ids_.size(); ++handle) {
+    const std::uint16_t id = file_channel_ids_[handle];
+    if (id == 0) continue;
+    const auto& counts = writer_->statistics().channel_message_counts;
+    const auto counted = counts.count(id) ? counts.at(id) : 0;
+    const std::uint64_t lost = counted - std::min(counted, writer_->messagesOnDisk(id));
+    ChannelCounters& c = stats_.channels[handle];
+    c.written -= std::min(c.written, lost);
+    c.dropped += lost;
+    stats_.written -= std::min(stats_.written, lost);
+    stats_.dropped += lost;
+  }
 }
 
 void Recorder::stop(const std::string& reason) {

@@ -10,6 +10,7 @@
 // cut). A file cut anywhere is readable up to its last complete chunk by
 // recoverLog() (recover.hpp).
 #include <filesystem>
+#include <map>
 #include <vector>
 
 #include "tslam/hal/log/mcap_types.hpp"
@@ -50,6 +51,12 @@ class McapWriter {
   // Bytes in the file once flushed (written plus buffered plus the open chunk, uncompressed).
   std::uint64_t sizeEstimate() const noexcept { return file_offset_ + out_.size() + chunk_.size(); }
   const Statistics& statistics() const noexcept { return stats_; }
+  // Messages of `channel_id` in chunks wholly handed to the OS: after a write
+  // error (disk full, file too large) what the file really holds.
+  std::uint64_t messagesOnDisk(std::uint16_t channel_id) const noexcept {
+    const auto it = on_disk_.find(channel_id);
+    return it == on_disk_.end() ? 0 : it->second;
+  }
 
  private:
   void closeChunk();
@@ -60,6 +67,7 @@ class McapWriter {
   McapWriterOptions options_;
   int fd_ = -1;
   std::vector<std::uint8_t> out_;  // bytes not yet handed to the OS
+  std::map<std::uint16_t, std::uint64_t> undrained_, on_disk_;  // messages per channel: in out_, in the file
   std::uint64_t file_offset_ = 0;  // bytes handed to the OS
   std::uint32_t data_crc_ = 0;     // over every byte written so far (magic included)
 

@@ -92,6 +92,7 @@ class Recorder {
   void writeItem(const Item& item);
   void openFile();
   void closeFile();
+  void countUnwrittenAsDropped();  // with mutex_ held
   void stop(const std::string& reason);
   void checkFreeSpace();
   void rotateIfDue(std::uint64_t stamp_ns);
