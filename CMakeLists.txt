@@ -13,6 +13,7 @@ endif()
 option(TSLAM_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(TSLAM_BUILD_TESTS "Build the Catch2 test suites" ON)
 option(TSLAM_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
+option(TSLAM_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/toolchains/cmake")
 include(TslamTargets)

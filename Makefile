@@ -15,7 +15,7 @@ CROSS_TIMEOUT ?= 3600
 # tests/devices/CMakeLists.txt); the rest two at a time.
 CROSS_TEST_JOBS ?= 2
 
-.PHONY: deps build demo test asan format clean cross-deps cross-build cross-test cross-ci
+.PHONY: deps build demo test asan fuzz format clean cross-deps cross-build cross-test cross-ci
 
 deps:
 	toolchains/install-deps.sh
@@ -34,6 +34,17 @@ test: build
 
 asan:
 	$(MAKE) test PRESET=asan
+
+# Each libFuzzer target (tests/fuzz) for FUZZ_S seconds, clang with ASan +
+# UBSan (the fuzz preset); fails on any finding. FUZZ_TARGETS: a subset
+# (pcd ply ...). docs/benchmarks.md has execs/s per target.
+FUZZ_S ?= 60
+FUZZ_TARGETS ?=
+fuzz:
+	toolchains/install-deps.sh --fuzz
+	cmake --preset fuzz
+	cmake --build --preset fuzz -j $(JOBS) --target tslam_fuzzers
+	tests/fuzz/run_fuzzers.sh build/fuzz $(FUZZ_S) $(FUZZ_TARGETS)
 
 cross-deps:
 	toolchains/install-deps.sh --cross aarch64

@@ -3,6 +3,8 @@
 # missing. Non-interactive and idempotent; waits for the dpkg lock.
 #   toolchains/install-deps.sh            build + test dependencies
 #   toolchains/install-deps.sh --peers    also the benchmark peers (PCL, Open3D, Ceres)
+#   toolchains/install-deps.sh --fuzz     also clang and its sanitizer and libFuzzer
+#                                         runtimes (`make fuzz`, tests/fuzz)
 #   toolchains/install-deps.sh --cross aarch64
 #                                         also the robot PC's cross build: Debian's
 #                                         cross compiler, qemu-user, and an arm64
@@ -26,11 +28,12 @@ cross_arch=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --peers) packages+=(libpcl-dev libopen3d-dev libceres-dev) ;;
+    --fuzz) packages+=(clang-14 libclang-rt-14-dev) ;;  # libclang_rt.fuzzer, asan, ubsan
     --cross)
       [ $# -ge 2 ] || { echo "install-deps.sh: --cross needs an architecture (aarch64)" >&2; exit 2; }
       cross_arch="$2"; shift ;;
     --cross=*) cross_arch="${1#--cross=}" ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "install-deps.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
