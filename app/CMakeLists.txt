@@ -33,7 +33,7 @@ tslam_add_module(app
     src/config_sim.cpp
     src/config_estimation.cpp
     src/config_graph.cpp
-    src/export/canvas.cpp src/export/csv_table.cpp src/export/export_run.cpp src/export/monitor_check.cpp src/export/plots.cpp src/export/radiation_map.cpp src/export/reconstruction.cpp src/export/report_html.cpp src/export/run_folder.cpp
+    src/export/canvas.cpp src/export/csv_table.cpp src/export/detection_table.cpp src/export/export_run.cpp src/export/monitor_check.cpp src/export/plot_parts.cpp src/export/plots.cpp src/export/plots_tunnel.cpp src/export/radiation_map.cpp src/export/reconstruction.cpp src/export/report_html.cpp src/export/run_folder.cpp
     src/evaluation.cpp
     src/map_image.cpp
     src/field_log.cpp
@@ -52,6 +52,7 @@ add_executable(tunnelslam
   src/cli_checks.cpp
   src/cmd_bench.cpp
   src/cmd_bench_estimation.cpp
+  src/cmd_bench_monitors.cpp
   src/cmd_calibrate.cpp
   src/cmd_config.cpp
   src/cmd_sim.cpp

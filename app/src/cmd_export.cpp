@@ -32,6 +32,10 @@ void addExportCommand(CLI::App& app) {
                   "relative tolerance of a monitor against the robot (calibration, placement)")
       ->check(kNonNegative)
       ->capture_default_str();
+  cmd->add_option("--false-alarm-rate", args->criterion.false_alarm_rate,
+                  "probability a healthy monitor is flagged; sets the |z| threshold (0.01: 2.58 sigma)")
+      ->check(CLI::Range(1e-9, 0.5))
+      ->capture_default_str();
   cmd->callback([args] {
     exports::ExportOptions options;
     options.monitors_file = args->monitors_file;

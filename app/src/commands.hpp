@@ -36,6 +36,7 @@ void addRecordCommand(CLI::App& app);  // in cmd_log.cpp
 // Returns the `bench` parent; bench subcommands are added to it.
 CLI::App& addBenchCommand(CLI::App& app);
 void addBenchEstimationCommand(CLI::App& bench);
+void addBenchMonitorsCommand(CLI::App& bench);
 void addCalibrateCommand(CLI::App& app);  // and its bench below
 void addBenchCalibrationCommand(CLI::App& bench);
 

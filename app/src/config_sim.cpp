@@ -34,8 +34,10 @@ void describe(ConfigVisitor& v, sim::RingConfig& c) {
   v.field("door_opening_height_m", c.door_opening_height_m, "height of the door opening", Range::between(1.5, 3));
   v.field("monitor_spacing_m", c.monitor_spacing_m, "mean spacing of fixed radiation monitors (irregular)",
           Range::atLeast(5));
-  v.field("faulty_monitors", c.faulty_monitors, "how many monitors are faulty (stuck, offset or dead)",
+  v.field("faulty_monitors", c.faulty_monitors, "how many monitors are faulty (chosen at random)",
           Range::atLeast(0));
+  v.field("monitor_fault_kinds", c.monitor_fault_kinds,
+          "the faulty monitors' kinds in turn, comma-separated: stuck, miscalibrated, dead, drifting, misplaced");
   v.field("gallery_count", c.gallery_count, "lateral galleries off the outer wall", Range::atLeast(0));
   v.field("gallery_width_m", c.gallery_width_m, "width of a gallery's mouth", Range::between(1, 8));
   v.field("gallery_depth_m", c.gallery_depth_m, "depth of a gallery", Range::between(1, 100));
@@ -153,8 +155,24 @@ void describe(ConfigVisitor& v, sim::RadiationSimConfig& c) {
   v.field("max_source_uSv_h_at_1m", c.max_source_uSv_h_at_1m, "strongest source's dose rate at 1 m", Range::atLeast(0));
   v.field("gpio_pulses", c.gpio_pulses, "also emit every count as GPIO rising/falling edges");
   v.field("gpio_line", c.gpio_line, "GPIO line number of the probe pulses", Range::between(0, 1023));
-  v.field("monitor_offset_factor", c.monitor_offset_factor, "an 'offset' faulty monitor reads this times the truth",
+  v.field("monitor_miscalibration_factor", c.monitor_miscalibration_factor,
+          "a mis-calibrated monitor reads the truth times or divided by this", Range::atLeast(1));
+  v.field("monitor_drift_min", c.monitor_drift_min, "a drifting monitor's relative sensitivity change, at least",
+          Range::between(0, 10));
+  v.field("monitor_drift_max", c.monitor_drift_max, "... and at most (either way, reading clipped at 0)",
+          Range::between(0, 10));
+  v.field("monitor_misplacement_min_m", c.monitor_misplacement_min_m,
+          "a misplaced monitor is listed at least this far from where it is (along the tunnel)", Range::atLeast(0));
+  v.field("monitor_misplacement_max_m", c.monitor_misplacement_max_m, "... and at most this far", Range::atLeast(0));
+  v.field("monitor_hot_spots", c.monitor_hot_spots,
+          "an activated stretch at each monitor (Gaussian along the tunnel, uniform across it)");
+  v.field("hot_spot_min_uSv_h", c.hot_spot_min_uSv_h, "a hot spot's peak dose rate: log-uniform from this",
           Range::positive());
+  v.field("hot_spot_max_uSv_h", c.hot_spot_max_uSv_h, "... to this", Range::positive());
+  v.field("hot_spot_sigma_m", c.hot_spot_sigma_m, "a hot spot's standard deviation along the tunnel",
+          Range::between(0.5, 1000));
+  v.field("hot_spot_offset_m", c.hot_spot_offset_m, "a hot spot's centre within +- this of its monitor",
+          Range::atLeast(0));
 }
 
 void describe(ConfigVisitor& v, sim::MountConfig& c) {

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   cli::addRecordCommand(app);
   [[maybe_unused]] CLI::App& bench = cli::addBenchCommand(app);
   cli::addBenchEstimationCommand(bench);
+  cli::addBenchMonitorsCommand(bench);
   cli::addCalibrateCommand(app);
   cli::addBenchCalibrationCommand(bench);
   try {

@@ -55,13 +55,15 @@ void writeLandmarks(const sim::World& w, const fs::path& path) {
 
 void writeMonitors(const sim::World& w, const fs::path& table, const fs::path& truth) {
   std::ofstream out = openOut(table), faults = openOut(truth);
+  // The table is the site's: where it lists each monitor (wrong for a misplaced one).
   out << "id,x,y,z,chainage_m,reading_uSv_h\n";
-  faults << "id,faulty,fault_kind,true_dose_uSv_h\n";
+  faults << "id,faulty,fault_kind,true_dose_uSv_h,true_chainage_m\n";
   for (const sim::Monitor& m : w.monitors()) {
-    const Eigen::Vector3d& p = m.position_world;
-    out << m.id << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << m.chainage_m << ',' << m.reading_uSv_h
-        << '\n';
-    faults << m.id << ',' << (m.faulty() ? 1 : 0) << ',' << sim::toString(m.fault) << ',' << m.true_dose_uSv_h << '\n';
+    const Eigen::Vector3d& p = m.listed_position_world;
+    out << m.id << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << m.listed_chainage_m << ','
+        << m.reading_uSv_h << '\n';
+    faults << m.id << ',' << (m.faulty() ? 1 : 0) << ',' << sim::toString(m.fault) << ',' << m.true_dose_uSv_h << ','
+           << m.chainage_m << '\n';
   }
 }
 

@@ -1,6 +1,8 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
@@ -113,7 +115,8 @@ TEST_CASE("export: map.ply is binary little-endian with standard properties, pos
 
 TEST_CASE("export: plots are written as PNG and well-formed SVG") {
   const auto& e = exported();
-  for (const char* stem : {"dose_vs_chainage", "top_view", "error_vs_distance"}) {
+  for (const char* stem :
+       {"tunnel", "dose_vs_chainage", "top_view", "error_vs_distance", "trajectories", "error_since_door"}) {
     INFO(stem);
     const cv::Mat png = cv::imread((e.dir / (std::string(stem) + ".png")).string());
     REQUIRE_FALSE(png.empty());
@@ -127,6 +130,25 @@ TEST_CASE("export: plots are written as PNG and well-formed SVG") {
   }
   const std::string dose = tslam::test::readFile(e.dir / "dose_vs_chainage.svg");
   CHECK_THAT(dose, Contains(">mon-002<") && Contains(">door-01<") && Contains("<polyline"));
+  // The straightened tunnel labels the flagged monitor, and the units are written µSv/h.
+  const std::string tunnel = tslam::test::readFile(e.dir / "tunnel.svg");
+  CHECK_THAT(tunnel, Contains(">mon-002<") && Contains("\xC2\xB5Sv/h") && Contains(">door-01<"));
+  CHECK(tunnel.find(">mon-001<") == std::string::npos);  // agrees: not labelled
+  const std::string top = tslam::test::readFile(e.dir / "top_view.svg");
+  CHECK_THAT(top, Contains("x [m]") && Contains(" m</text>"));  // axes and the scale bar
+}
+
+TEST_CASE("export: verdicts carry their evidence") {
+  const auto& e = exported();
+  const Csv monitors = readCsv(e.dir / "monitors.csv");
+  for (const char* column : {"sigma_placement_uSv_h", "z_threshold", "margin"})
+    CHECK(std::find(monitors.header.begin(), monitors.header.end(), column) != monitors.header.end());
+  const Csv evidence = readCsv(e.dir / "monitor_evidence.csv");
+  CHECK(evidence.header == std::vector<std::string>{"id", "offset_m", "dose_uSv_h", "sigma_chainage_m"});
+  std::map<std::string, std::size_t> per_monitor;
+  for (std::size_t i = 0; i < evidence.rows.size(); ++i) ++per_monitor[evidence.at(i, "id")];
+  for (std::size_t i = 0; i < monitors.rows.size(); ++i)
+    CHECK(per_monitor[monitors.at(i, "id")] == std::stoul(monitors.at(i, "readings")));
 }
 
 TEST_CASE("export: evaluation files when ground truth exists") {
@@ -154,6 +176,11 @@ TEST_CASE("export: report.html is one offline file with the plots and the faulty
   CHECK(html.find(">mon-002<", table) < html.find(">mon-001<", table));
   CHECK(html.find(">mon-001<", table) < html.find(">mon-003<", table));
   CHECK_THAT(html, Contains("faulty (dead)"));
+  // The answer comes first, before any table.
+  const auto answer = html.find("<p id=\"answer\"");
+  REQUIRE(answer != std::string::npos);
+  CHECK(answer < html.find("<table"));
+  CHECK_THAT(html.substr(answer, 300), Contains("1 monitor suspected faulty: mon-002 (reads 0.000 \xC2\xB5Sv/h"));
 }
 
 TEST_CASE("export: bad inputs are errors naming the file") {

@@ -50,7 +50,8 @@ TEST_CASE("each monitor status on a uniform field with known expected value and 
   const double N = 11 * 200.0, T = 11.0;
   const double expected = N / T / 100.0;
   const double sigma = std::hypot(std::sqrt(N) / T / 100.0, criterion.relative_tolerance * expected);
-  const std::vector<MonitorRow> monitors{monitorAt("healthy", 50, 2.06), monitorAt("high", 100, expected + 4 * sigma),
+  // The default false-alarm rate, 1 %: flagged beyond 2.576 sigma, disagrees beyond 3.891 (0.01 %).
+  const std::vector<MonitorRow> monitors{monitorAt("healthy", 50, 2.06), monitorAt("high", 100, expected + 3 * sigma),
                                          monitorAt("dead", 150, 0.0), monitorAt("far", 400, 2.0)};
   const auto v = judgeMonitors(monitors, map, chainage, criterion);
   REQUIRE(v.size() == 4);
@@ -59,13 +60,54 @@ TEST_CASE("each monitor status on a uniform field with known expected value and 
   CHECK(v[0].sigma_field_uSv_h == Approx(0.0).margin(1e-9));
   CHECK(v[0].sigma_uSv_h == Approx(sigma));
   CHECK(v[0].status == MonitorStatus::agrees);
-  CHECK(v[1].z == Approx(4.0));
+  CHECK(v[1].z == Approx(3.0));
   CHECK(v[1].status == MonitorStatus::suspect);
+  CHECK(v[1].z_threshold == Approx(2.5758).margin(1e-4));
+  CHECK(v[1].margin == Approx(3.0 - 2.5758).margin(1e-4));
+  CHECK(v[1].flagged());
+  CHECK_FALSE(v[0].flagged());
+  CHECK(v[0].evidence.size() == 11);
   CHECK(v[2].z == Approx(-expected / sigma));
   CHECK(v[2].status == MonitorStatus::disagrees);
   CHECK(v[3].status == MonitorStatus::not_surveyed);
   CHECK(v[3].readings == 0);
   CHECK(std::string(toString(v[1].status)) == "suspect");
+}
+
+TEST_CASE("the threshold follows the operator's false-alarm rate") {
+  CHECK(zThreshold(0.05) == Approx(1.95996).margin(1e-5));
+  CHECK(zThreshold(0.01) == Approx(2.57583).margin(1e-5));
+  CHECK(zThreshold(1e-6) == Approx(4.89164).margin(1e-4));
+  CHECK_THROWS_WITH(zThreshold(0.0), Contains("false-alarm rate") && Contains("(0, 1)"));
+  CHECK_THROWS_AS(zThreshold(std::nan("")), std::invalid_argument);
+  // A reading 3 sigma off is flagged at 1 %, not at 0.1 % (3.29 sigma).
+  const RadiationMap map = lineOfReadings([](double) { return 2.0; });
+  const ChainageModel chainage = ChainageModel::alongTrajectory(kLine);
+  MonitorCriterion criterion;
+  const double sigma = judgeMonitors({monitorAt("m", 100, 2.0)}, map, chainage, criterion)[0].sigma_uSv_h;
+  const MonitorRow off = monitorAt("m", 100, 2.0 + 3 * sigma);
+  CHECK(judgeMonitors({off}, map, chainage, criterion)[0].status == MonitorStatus::suspect);
+  criterion.false_alarm_rate = 0.001;
+  CHECK(judgeMonitors({off}, map, chainage, criterion)[0].status == MonitorStatus::agrees);
+}
+
+TEST_CASE("the placement's marginal sigma along the tunnel widens sigma by the field's slope") {
+  // dose = 1 + 0.05 x uSv/h, every reading placed with sigma 2 m along the chainage.
+  RadiationMap map = lineOfReadings([](double x) { return 1.0 + 0.05 * x; });
+  for (auto& r : map.readings) r.sigma_chainage_m = 2.0;
+  const auto v = judgeMonitors({monitorAt("m", 100, 6.0)}, map, ChainageModel::alongTrajectory(kLine), {});
+  CHECK(v[0].slope_uSv_h_per_m == Approx(0.05).epsilon(0.02));
+  CHECK(v[0].sigma_chainage_m == Approx(2.0));
+  CHECK(v[0].sigma_placement_uSv_h == Approx(0.1).epsilon(0.02));
+  // The evidence: each used reading's signed offset along the chainage and its dose.
+  REQUIRE(v[0].evidence.size() == v[0].readings);
+  double lowest = 1e9, highest = -1e9;
+  for (const auto& e : v[0].evidence) lowest = std::min(lowest, e.offset_m), highest = std::max(highest, e.offset_m);
+  CHECK(lowest == Approx(-highest));
+  CHECK(highest >= 5.0);
+  // The EKF placement has no marginals: no placement share.
+  CHECK(judgeMonitors({monitorAt("m", 100, 6.0)}, map, ChainageModel::alongTrajectory(kLine), {}, Placement::ekf)[0]
+            .sigma_placement_uSv_h == 0.0);
 }
 
 TEST_CASE("a weak field widens the window until the target counts, up to the radius") {

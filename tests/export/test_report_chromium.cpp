@@ -55,19 +55,34 @@ TEST_CASE("report.html loads in headless Chromium without errors and shows the p
   const std::string log = tslam::test::readFile(dir / "dom.log");
   INFO(log.substr(0, 3000));
   CHECK_THAT(dom, Contains("id=\"verdicts\"") && Contains("id=\"summary\""));
-  for (const char* figure : {"dose_vs_chainage", "top_view", "error_vs_distance"}) {
+  // The operator's answer is the first thing under the title.
+  const auto title = dom.find("</h1>"), answer = dom.find("<p id=\"answer\"");
+  REQUIRE(answer != std::string::npos);
+  CHECK(dom.find_first_not_of(" \n", title + 5) == answer);
+  CHECK_THAT(dom.substr(answer, 200), Contains("1 monitor suspected faulty: mon-002"));
+  // Each figure has its title, and the legends their entries.
+  for (const char* heading : {"The tunnel straightened along the chainage", "Dose rate against chainage",
+                              "Top view of the tunnel", "Trajectories against the truth (EKF, SMS, GGO)",
+                              "Error against the distance since the last door"})
+    CHECK_THAT(dom, Contains(std::string("<h2>") + heading + "</h2>"));
+  for (const char* entry : {">agrees<", ">suspect<", ">disagrees<", ">not surveyed<", ">truth<", ">ggo<",
+                            "\xC2\xB5Sv/h", ">GGO placement<"})
+    CHECK_THAT(dom, Contains(entry));
+  for (const char* figure :
+       {"tunnel", "dose_vs_chainage", "top_view", "error_vs_distance", "trajectories", "error_since_door"}) {
     const auto at = dom.find(std::string("<figure id=\"") + figure + "\"");
     REQUIRE(at != std::string::npos);
     const auto inside = dom.find_first_not_of(" \n", dom.find('>', at) + 1);
     CHECK(dom.compare(inside, 5, "<svg ") == 0);  // the plot is inside, parsed as SVG
   }
-  CHECK(countOf(dom, "<svg ") == 3);
+  CHECK(countOf(dom, "<svg ") == 6);
+  CHECK(countOf(dom, "class=\"zoomable\"") == 6);
   for (const char* error : {"Failed to load resource", "net::ERR_", "Uncaught", "SyntaxError"})
     CHECK(log.find(error) == std::string::npos);
 
   const fs::path shot = dir / "shot.png";
   REQUIRE(runChromium(*chromium, dir / "profile-shot",
-                      "--window-size=1300,2600 --screenshot=" + shot.string() + " " + url, dir / "shot.out",
+                      "--window-size=1300,5200 --screenshot=" + shot.string() + " " + url, dir / "shot.out",
                       dir / "shot.log") == 0);
   const cv::Mat image = cv::imread(shot.string());
   REQUIRE_FALSE(image.empty());

@@ -2,6 +2,7 @@
 // packet consistency, time order and determinism.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 #include "sim_test_config.hpp"
@@ -198,23 +199,60 @@ TEST_CASE("radiation probe counts are Poisson with the field's mean; GPIO pulses
   CHECK(rising == total);
 }
 
-TEST_CASE("fixed monitors: the configured number are faulty, the rest read the field", "[sim][radiation]") {
+TEST_CASE("fixed monitors: the configured number are faulty, one kind in turn, the rest read the field",
+          "[sim][radiation]") {
   SimConfig c = tslam::test::smallRing();
-  c.ring.faulty_monitors = 4;
+  c.ring.faulty_monitors = 5;
+  c.ring.monitor_fault_kinds = "dead, stuck,drifting,miscalibrated,misplaced";
   const World w(c);
   REQUIRE(w.monitors().size() > 8);
-  int faulty = 0;
+  std::map<MonitorFault, int> kinds;
   for (const Monitor& m : w.monitors()) {
     CHECK(m.true_dose_uSv_h == Approx(w.doseRate_uSv_h(m.position_world)));
-    if (m.faulty()) {
-      ++faulty;
-      CHECK(std::abs(m.reading_uSv_h - m.true_dose_uSv_h) > 0.5 * m.true_dose_uSv_h);
+    ++kinds[m.fault];
+    const double shift_m = std::abs(std::remainder(m.listed_chainage_m - m.chainage_m, w.referenceLength()));
+    if (m.fault == MonitorFault::misplaced) {
+      CHECK(shift_m >= c.radiation.monitor_misplacement_min_m - 0.5);
+      CHECK(shift_m <= c.radiation.monitor_misplacement_max_m + 0.5);
+      CHECK(w.chainage(m.listed_position_world) == Approx(m.listed_chainage_m).margin(0.05));
+      CHECK(m.reading_uSv_h == Approx(m.true_dose_uSv_h).epsilon(0.15));  // it reads where it is
     } else {
+      CHECK(shift_m == 0.0);
+      CHECK(m.listed_position_world == m.position_world);
+    }
+    if (m.fault == MonitorFault::none || m.fault == MonitorFault::misplaced) {
       CHECK(m.reading_uSv_h == Approx(m.true_dose_uSv_h).epsilon(0.15));
+    } else {
+      CHECK(std::abs(m.reading_uSv_h - m.true_dose_uSv_h) > 0.5 * m.true_dose_uSv_h);
     }
     CHECK(w.chainage(m.position_world) == Approx(m.chainage_m).margin(0.01));
   }
-  CHECK(faulty == 4);
+  for (MonitorFault f : {MonitorFault::dead, MonitorFault::stuck, MonitorFault::drifting, MonitorFault::miscalibrated,
+                         MonitorFault::misplaced})
+    CHECK(kinds[f] == 1);
+  c.ring.monitor_fault_kinds = "dead,leaky";
+  CHECK_THROWS_WITH(World(c), Catch::Contains("monitor_fault_kinds") && Catch::Contains("'leaky'"));
+}
+
+TEST_CASE("monitor hot spots: an activated stretch at each monitor, uniform across the tunnel", "[sim][radiation]") {
+  SimConfig c = tslam::test::smallRing();
+  c.radiation.monitor_hot_spots = true;
+  c.radiation.source_count = 0;  // only the background and the hot spots
+  const World w(c);
+  REQUIRE(w.hotSpots().size() == w.monitors().size());
+  for (std::size_t i = 0; i < w.monitors().size(); ++i) {
+    const Monitor& m = w.monitors()[i];
+    const HotSpot& h = w.hotSpots()[i];
+    CHECK(std::abs(h.chainage_m - m.chainage_m) <= c.radiation.hot_spot_offset_m + 1e-9);
+    CHECK(h.peak_uSv_h >= c.radiation.hot_spot_min_uSv_h);
+    CHECK(h.peak_uSv_h <= c.radiation.hot_spot_max_uSv_h);
+    CHECK(m.true_dose_uSv_h >= 0.9 * h.peak_uSv_h);  // within +-3 m of a 12 m sigma peak: >= 97 %
+    // Across the section (left and right of the axis) the hot spot's share is the same.
+    const Eigen::Isometry3d T = w.T_world_reference(h.chainage_m);
+    const double left = w.doseRate_uSv_h(T * Eigen::Vector3d(0, 1.5, 1));
+    const double right = w.doseRate_uSv_h(T * Eigen::Vector3d(0, -1.5, 1));
+    CHECK(left == Approx(right).epsilon(0.02));
+  }
 }
 
 TEST_CASE("RGB-D: depth noise grows with z^2, range limits hold, texture-poor walls are plain", "[sim][camera]") {

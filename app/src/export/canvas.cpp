@@ -123,12 +123,27 @@ void RasterCanvas::rect(const Vec2& corner, const Vec2& size, Rgb fill) {
   cv::rectangle(image_, cv::Rect(pixel(corner), pixel(corner + size)), bgrOf(fill), cv::FILLED);
 }
 
+// The Hershey fonts are ASCII: a micro sign (UTF-8 C2 B5) is drawn as a "u"
+// with a descender on its left, the rest as it is.
 void RasterCanvas::text(const Vec2& at, const std::string& text, double size_px, Rgb colour, Anchor anchor) {
+  static const std::string kMicro = "\xC2\xB5";
   const double scale = size_px / kFontPixels * 0.75;
+  std::string ascii = text;
+  std::vector<std::size_t> micro_at;  // indices of the "u"s standing for a micro sign
+  for (std::size_t i = ascii.find(kMicro); i != std::string::npos; i = ascii.find(kMicro, i + 1)) {
+    ascii.replace(i, kMicro.size(), "u");
+    micro_at.push_back(i);
+  }
   int baseline = 0;
-  const cv::Size size = cv::getTextSize(text, kFont, scale, 1, &baseline);
+  const cv::Size size = cv::getTextSize(ascii, kFont, scale, 1, &baseline);
   const double shift = anchor == Anchor::start ? 0.0 : anchor == Anchor::middle ? size.width / 2.0 : size.width;
-  cv::putText(image_, text, pixel(at - Vec2(shift, 0)), kFont, scale, bgrOf(colour), 1, cv::LINE_AA);
+  const Vec2 origin = at - Vec2(shift, 0);
+  cv::putText(image_, ascii, pixel(origin), kFont, scale, bgrOf(colour), 1, cv::LINE_AA);
+  for (std::size_t i : micro_at) {
+    const double x = origin.x() + cv::getTextSize(ascii.substr(0, i), kFont, scale, 1, &baseline).width + 1.5 * scale;
+    cv::line(image_, pixel({x + 1.5, origin.y() - 0.45 * size_px}), pixel({x + 1.5, origin.y() + 0.3 * size_px}),
+             bgrOf(colour), 1, cv::LINE_AA);
+  }
 }
 
 void RasterCanvas::image(const cv::Mat& bgr, const Vec2& corner) {

@@ -207,6 +207,38 @@ void writeErrorVsDistance(const fs::path& path, const Evaluation& e) {
   writeText(path, out.str());
 }
 
+// The paper's figure 6 (the stages from above against the truth) and the
+// error against the distance since the last anchored door.
+template <class Wrote>
+void addTruthFigures(const fs::path& out, const eval::Trajectory& truth,
+                     const std::map<std::string, eval::Trajectory>& stages, const std::vector<KeyframeRow>& keyframes,
+                     ReportContent& report, Wrote wrote) {
+  std::vector<StagePath> paths{{"truth", {}}};
+  for (const auto& pose : truth) paths[0].p_world.push_back(pose.T_world_robot.translation());
+  std::vector<std::pair<std::string, std::vector<SinceDoorSample>>> since_door;
+  for (const char* stage : kStages) {
+    StagePath path{stage, {}};
+    for (const auto& pose : stages.at(stage)) path.p_world.push_back(pose.T_world_robot.translation());
+    paths.push_back(std::move(path));
+    since_door.emplace_back(stage, errorSinceDoor(truth, stages.at(stage), keyframes));
+  }
+  const Plot trajectories = plotTrajectories(paths);
+  const Plot door_error = plotErrorSinceDoor(since_door, 25.0);
+  for (const auto& [name, plot] : {std::pair{"trajectories", &trajectories}, std::pair{"error_since_door", &door_error}}) {
+    writePlot(out / name, *plot);
+    wrote(out / (std::string(name) + ".svg"));
+    wrote(out / (std::string(name) + ".png"));
+  }
+  report.figures.push_back({"trajectories", "Trajectories against the truth (EKF, SMS, GGO)", trajectories.svg,
+                            "The keyframe positions of each stage from above, equal scale on both axes, against the "
+                            "simulator's ground truth (black). EKF and SMS are open chains: their small error per "
+                            "metre (the drift column above, over 10 m) adds up over the survey; the graph (GGO), "
+                            "anchored at the doors, stays on the truth."});
+  report.figures.push_back({"error_since_door", "Error against the distance since the last door", door_error.svg,
+                            "RMS keyframe position error per 25 m of distance since the last door the graph was "
+                            "anchored at: the open-chain stages grow between doors, the graph is reset at each."});
+}
+
 }  // namespace
 
 ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
@@ -236,8 +268,8 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
 
   const auto world = simulatedWorld(run_dir, summary);
   const ChainageModel chainage = world ? ChainageModel::ofWorld(*world) : ChainageModel::alongTrajectory(stages["ggo"]);
-  const RadiationMap map = placeReadings(readings, readings_file.string(), stages["ggo"], stages["ekf"], keyframes,
-                                         chainage, options.placement);
+  const RadiationMap map = placeReadings(readings, readings_file.string(), stages["ggo"], stages["ekf"], stages["sms"],
+                                         keyframes, chainage, options.placement);
   result.readings = map.readings.size();
   result.readings_unplaced = map.unplaced;
   writeRadiationCsv(out / "radiation.csv", map);
@@ -249,8 +281,11 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
     const auto monitors = readMonitors(monitors_file);
     result.verdicts = judgeMonitors(monitors, map, chainage, options.criterion, Placement::ggo);
     result.verdicts_ekf = judgeMonitors(monitors, map, chainage, options.criterion, Placement::ekf);
+    result.verdicts_sms = judgeMonitors(monitors, map, chainage, options.criterion, Placement::sms);
     writeVerdictsCsv(out / "monitors.csv", result.verdicts, result.verdicts_ekf);
+    writeEvidenceCsv(out / "monitor_evidence.csv", result.verdicts);
     wrote(out / "monitors.csv");
+    wrote(out / "monitor_evidence.csv");
   }
   std::vector<std::pair<std::string, std::string>> truth_rows;
   const fs::path truth_file = run_dir / "sim" / "monitors_truth.csv";
@@ -260,6 +295,7 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
     result.score_ekf = scoreVerdicts(result.verdicts_ekf, truth, truth_file.string());
     for (const auto& t : truth) truth_rows.emplace_back(t.id, t.faulty ? "faulty (" + t.fault + ")" : "healthy");
   }
+  if (options.verdicts_only) return result;
 
   std::vector<fs::path> cloud_files;
   for (const auto& k : keyframes) cloud_files.push_back(run_dir / "keyframes" / keyframeCloudName(k.id));
@@ -276,13 +312,19 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
   const auto doors = doorMarks(world.get(), keyframes, chainage);
   ReportContent report;
   report.title = "tunnelslam survey report";
+  const Plot tunnel = plotStraightenedTunnel(map, result.verdicts, doors, world ? world->referenceLength() : 0.0);
   const Plot dose = plotDoseVsChainage(map, result.verdicts, doors);
   const Plot top = plotTopView(top_view.render(), map, result.verdicts, doors);
-  for (const auto& [name, plot] : {std::pair{"dose_vs_chainage", &dose}, std::pair{"top_view", &top}}) {
+  for (const auto& [name, plot] : {std::pair{"tunnel", &tunnel}, std::pair{"dose_vs_chainage", &dose},
+                                   std::pair{"top_view", &top}}) {
     writePlot(out / name, *plot);
     wrote(out / (std::string(name) + ".svg"));
     wrote(out / (std::string(name) + ".png"));
   }
+  report.figures.push_back({"tunnel", "The tunnel straightened along the chainage", tunnel.svg,
+                            "The dose rate the robot measured (GGO placement) as a colour band along the chainage, "
+                            "one row per stretch; above it the fixed monitors at their listed chainage, coloured by "
+                            "verdict (flagged ones labelled); black ticks across it: doors anchored on this run."});
   report.figures.push_back({"dose_vs_chainage", "Dose rate against chainage", dose.svg,
                             "Each probe reading at its chainage on the optimised (GGO, blue) and EKF-only (orange) "
                             "trajectory; markers: the fixed monitors' readings by status, with the robot's expected "
@@ -310,6 +352,7 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
     report.figures.push_back({"error_vs_distance", "Error against distance travelled", error_plot.svg,
                               "RMS keyframe position error against the simulator's ground truth per " +
                                   fixed(options.error_bin_m, 0) + " m of distance travelled, for each stage."});
+    addTruthFigures(out, readTrajectory(truth_trajectory), stages, keyframes, report, wrote);
   }
 
   report.summary = summaryRows(run_dir, summary, result);
@@ -324,13 +367,20 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
       "Monitor criterion: the robot's readings placed nearest a monitor (all within " + fixed(c.min_radius_m, 0) +
           " m, then farther up to " + fixed(c.radius_m, 0) + " m until they hold " + std::to_string(c.target_counts) +
           " counts) give the expected dose rate E = total counts / total counting time; sigma combines "
-          "Poisson counting (sqrt of the counts), the field's variation over the window and " +
-          fixed(100 * c.relative_tolerance, 0) + " % of E; z = (reading - E) / sigma; |z| < " + fixed(c.suspect_z, 1) +
-          ": agrees, < " + fixed(c.disagree_z, 1) + ": suspect, else disagrees; less than " +
+          "Poisson counting (sqrt of the counts), the field's variation over the window, the placement along the "
+          "tunnel (the graph's marginal sigma along the chainage times the field's slope there) and " +
+          fixed(100 * c.relative_tolerance, 0) + " % of E; z = (reading - E) / sigma. The operator's false-alarm rate " +
+          fixed(100 * c.false_alarm_rate, 2) + " % per healthy monitor sets the threshold |z| >= " +
+          fixed(zThreshold(c.false_alarm_rate), 2) + " (suspect; disagrees beyond " +
+          fixed(zThreshold(c.false_alarm_rate / 100), 2) + "); the margin is |z| minus the threshold; less than " +
           fixed(c.min_counting_s, 0) + " s of counting nearby: not surveyed.",
       "Readings are placed at the middle of their counting interval, interpolated between keyframes.",
-      "Files: radiation.csv, monitors.csv, map.ply, dose_vs_chainage.{png,svg}, top_view.{png,svg}" +
-          std::string(report.accuracy.empty() ? "" : ", evaluation.json, error_vs_distance.{csv,png,svg}") + "."};
+      "Files: radiation.csv, monitors.csv, monitor_evidence.csv, map.ply, tunnel.{png,svg}, "
+          "dose_vs_chainage.{png,svg}, top_view.{png,svg}" +
+          std::string(report.accuracy.empty() ? ""
+                                              : ", evaluation.json, error_vs_distance.{csv,png,svg}, "
+                                                "trajectories.{png,svg}, error_since_door.{png,svg}") +
+          "."};
   writeText(out / "report.html", renderReportHtml(report));
   wrote(out / "report.html");
   return result;

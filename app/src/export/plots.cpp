@@ -6,127 +6,11 @@
 #include <limits>
 
 #include "canvas.hpp"
+#include "plot_parts.hpp"
 
 namespace tslam::app::exports {
 
 namespace {
-
-const Rgb kBlack{0, 0, 0}, kGrey{150, 150, 150}, kLightGrey{225, 225, 225}, kWhite{255, 255, 255};
-const Rgb kGgo{31, 119, 180}, kEkf{255, 127, 14};
-const Rgb kStageColours[] = {{255, 127, 14}, {44, 160, 44}, {31, 119, 180}, {148, 103, 189}};
-
-Rgb statusColour(MonitorStatus s) {
-  switch (s) {
-    case MonitorStatus::agrees: return {26, 150, 65};
-    case MonitorStatus::suspect: return {240, 180, 0};
-    case MonitorStatus::disagrees: return {215, 25, 28};
-    case MonitorStatus::not_surveyed: return kGrey;
-  }
-  return kGrey;
-}
-
-// A sequential blue-to-red colour scale, f in [0, 1].
-Rgb colourScale(double f) {
-  static const Rgb stops[] = {{49, 54, 149},   {69, 117, 180}, {116, 173, 209},
-                              {254, 224, 144}, {244, 109, 67}, {165, 0, 38}};
-  const double x = std::clamp(f, 0.0, 1.0) * 5.0;
-  const int i = std::min(4, static_cast<int>(x));
-  const double u = x - i;
-  auto mix = [u](std::uint8_t a, std::uint8_t b) { return static_cast<std::uint8_t>(std::lround(a + u * (b - a))); };
-  return {mix(stops[i].r, stops[i + 1].r), mix(stops[i].g, stops[i + 1].g), mix(stops[i].b, stops[i + 1].b)};
-}
-
-std::string format(double v, int precision = 3) {
-  std::ostringstream out;
-  out << std::setprecision(precision) << v;
-  return out.str();
-}
-
-// Maps data to pixels inside the plot area; y optionally logarithmic.
-struct Axes {
-  Vec2 corner, size;  // plot area, pixels (top-left corner)
-  double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
-  bool log_y = false;
-  double yValue(double y) const { return log_y ? std::log10(std::max(y, y0)) : y; }
-  Vec2 at(double x, double y) const {
-    const double fy0 = log_y ? std::log10(y0) : y0, fy1 = log_y ? std::log10(y1) : y1;
-    const double fx = (x - x0) / (x1 - x0), fy = (yValue(y) - fy0) / (fy1 - fy0);
-    return {corner.x() + fx * size.x(), corner.y() + (1.0 - std::clamp(fy, 0.0, 1.0)) * size.y()};
-  }
-};
-
-std::vector<double> linearTicks(double a, double b) {
-  const double raw = (b - a) / 6.0;
-  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
-  const double step = decade * (raw / decade < 2 ? 2 : raw / decade < 5 ? 5 : 10);
-  std::vector<double> ticks;
-  for (double t = std::ceil(a / step) * step; t <= b + 1e-9 * step; t += step)
-    ticks.push_back(std::abs(t) < 1e-9 * step ? 0.0 : t);  // no "-0" label
-  return ticks;
-}
-
-void drawAxes(Canvas& c, const Axes& ax, const std::string& x_label, const std::string& y_label) {
-  c.rect(ax.corner, ax.size, {250, 250, 250});
-  for (double t : linearTicks(ax.x0, ax.x1)) {
-    const Vec2 p = ax.at(t, ax.y0);
-    c.line({p.x(), ax.corner.y()}, {p.x(), ax.corner.y() + ax.size.y()}, kLightGrey, 1);
-    c.text({p.x(), ax.corner.y() + ax.size.y() + 16}, format(t, 6), 12, kBlack, Anchor::middle);
-  }
-  std::vector<double> y_ticks;
-  if (ax.log_y)
-    for (double d = std::ceil(std::log10(ax.y0) - 1e-9); d <= std::log10(ax.y1) + 1e-9; d += 1)
-      y_ticks.push_back(std::pow(10.0, d));
-  else
-    y_ticks = linearTicks(ax.y0, ax.y1);
-  for (double t : y_ticks) {
-    const Vec2 p = ax.at(ax.x0, t);
-    c.line({ax.corner.x(), p.y()}, {ax.corner.x() + ax.size.x(), p.y()}, kLightGrey, 1);
-    c.text({ax.corner.x() - 6, p.y() + 4}, format(t), 12, kBlack, Anchor::end);
-  }
-  const Vec2 bottom_left = ax.corner + Vec2(0, ax.size.y());
-  c.line(bottom_left, ax.corner + ax.size, kBlack, 1);
-  c.line(bottom_left, ax.corner, kBlack, 1);
-  c.text({ax.corner.x() + ax.size.x() / 2, ax.corner.y() + ax.size.y() + 36}, x_label, 14, kBlack, Anchor::middle);
-  c.text({ax.corner.x(), ax.corner.y() - 10}, y_label, 14, kBlack, Anchor::start);
-}
-
-void marker(Canvas& c, const Vec2& p, MonitorStatus status) {
-  const Rgb fill = statusColour(status);
-  switch (status) {
-    case MonitorStatus::agrees: c.circle(p, 6, fill, kBlack); break;
-    case MonitorStatus::suspect: c.polygon({p + Vec2(0, -8), p + Vec2(7, 5), p + Vec2(-7, 5)}, fill, kBlack); break;
-    case MonitorStatus::disagrees:
-      c.polygon({p + Vec2(0, -8), p + Vec2(8, 0), p + Vec2(0, 8), p + Vec2(-8, 0)}, fill, kBlack);
-      break;
-    case MonitorStatus::not_surveyed: c.circle(p, 5, kWhite, kGrey); break;
-  }
-}
-
-struct LegendEntry {
-  std::string label;
-  Rgb colour;
-  std::optional<MonitorStatus> status;  // a monitor marker, else a line
-};
-
-void legend(Canvas& c, Vec2 at, const std::vector<LegendEntry>& entries) {
-  for (const auto& e : entries) {
-    if (e.status)
-      marker(c, at + Vec2(10, -4), *e.status);
-    else
-      c.line(at + Vec2(0, -4), at + Vec2(20, -4), e.colour, 3, e.label.rfind("door", 0) == 0);
-    c.text(at + Vec2(28, 0), e.label, 12, kBlack, Anchor::start);
-    at.x() += 40 + 7.0 * static_cast<double>(e.label.size());
-  }
-}
-
-template <class Draw>
-Plot render(int width, int height, const std::string& title, Draw draw) {
-  SvgCanvas svg(width, height, title);
-  RasterCanvas raster(width, height);
-  draw(static_cast<Canvas&>(svg));
-  draw(static_cast<Canvas&>(raster));
-  return {svg.document(), raster.bgr().clone()};
-}
 
 // The dose axis: whole decades around every positive value shown.
 std::pair<double, double> doseRange(const RadiationMap& map, const std::vector<MonitorVerdict>& verdicts) {
@@ -180,7 +64,7 @@ Plot plotDoseVsChainage(const RadiationMap& map, const std::vector<MonitorVerdic
   ax.log_y = true;
   auto inside = [&](double chainage) { return chainage >= ax.x0 && chainage <= ax.x1; };
   return render(kWidth, kHeight, "Dose rate against chainage", [&](Canvas& c) {
-    drawAxes(c, ax, "chainage [m]", "dose rate [uSv/h]");
+    drawAxes(c, ax, "chainage [m]", "dose rate [\xC2\xB5Sv/h]");
     for (const auto& d : doors) {
       if (!inside(d.chainage_m)) continue;
       const Vec2 top = ax.at(d.chainage_m, ax.y1), bottom = ax.at(d.chainage_m, ax.y0);
@@ -214,9 +98,40 @@ Plot plotDoseVsChainage(const RadiationMap& map, const std::vector<MonitorVerdic
   });
 }
 
+namespace {
+
+// Metre ticks along the top view's left and bottom edges, and a scale bar.
+void topViewFrame(Canvas& c, const MapImage& background, int margin) {
+  const double res = background.resolution_m, w = background.bgr.cols, h = background.bgr.rows;
+  const double x0 = background.origin_x_m, x1 = x0 + w * res, y1 = background.origin_y_m, y0 = y1 - h * res;
+  const Vec2 corner(margin, margin);
+  c.line(corner + Vec2(0, h), corner + Vec2(w, h), kBlack, 1);
+  c.line(corner, corner + Vec2(0, h), kBlack, 1);
+  for (double t : linearTicks(x0, x1)) {
+    const double px = margin + (t - x0) / res;
+    c.line({px, margin + h}, {px, margin + h + 5}, kBlack, 1);
+    c.text({px, margin + h + 18}, format(t, 6), 11, kBlack, Anchor::middle);
+  }
+  for (double t : linearTicks(y0, y1)) {
+    const double py = margin + (y1 - t) / res;
+    c.line({margin - 5.0, py}, {double(margin), py}, kBlack, 1);
+    c.text({margin - 7.0, py + 4}, format(t, 6), 11, kBlack, Anchor::end);
+  }
+  c.text({margin + w / 2, margin + h + 34}, "x [m] (world frame)", 12, kBlack, Anchor::middle);
+  c.text({4.0, margin - 8.0}, "y [m]", 12, kBlack, Anchor::start);
+  const double raw_m = (x1 - x0) / 6, decade = std::pow(10.0, std::floor(std::log10(raw_m)));
+  const double bar_m = decade * (raw_m / decade < 2 ? 1 : raw_m / decade < 5 ? 2 : 5);
+  const Vec2 bar = corner + Vec2(16, h - 16);
+  c.rect(bar - Vec2(6, 20), {bar_m / res + 12, 28}, kWhite);
+  c.line(bar, bar + Vec2(bar_m / res, 0), kBlack, 4);
+  c.text(bar + Vec2(bar_m / res / 2, -6), format(bar_m, 6) + " m", 12, kBlack, Anchor::middle);
+}
+
+}  // namespace
+
 Plot plotTopView(const MapImage& background, const RadiationMap& map, const std::vector<MonitorVerdict>& verdicts,
                  const std::vector<DoorMark>& doors) {
-  constexpr int kMargin = 40, kBar = 90;
+  constexpr int kMargin = 60, kBar = 90;
   const int width = background.bgr.cols + 2 * kMargin + kBar, height = background.bgr.rows + 2 * kMargin;
   auto [dose_lo, dose_hi] = doseRange(map, {});
   const double log_lo = std::log10(dose_lo), log_hi = std::log10(dose_hi);
@@ -236,14 +151,15 @@ Plot plotTopView(const MapImage& background, const RadiationMap& map, const std:
     }
     for (const auto& v : verdicts)
       if (v.monitor.p_world) marker(c, at(*v.monitor.p_world), v.status);
+    topViewFrame(c, background, kMargin);
     const double bar_x = width - kBar + 10, bar_top = kMargin, bar_h = height - 2.0 * kMargin;
     for (int i = 0; i < 100; ++i)
       c.rect({bar_x, bar_top + bar_h * (99 - i) / 100.0}, {16, bar_h / 100.0 + 1}, colourScale((i + 0.5) / 100.0));
     for (double d = log_lo; d <= log_hi + 1e-9; d += 1)
       c.text({bar_x + 20, bar_top + bar_h * (1.0 - (d - log_lo) / (log_hi - log_lo)) + 4}, format(std::pow(10.0, d)),
              11, kBlack, Anchor::start);
-    c.text({bar_x - 6, bar_top - 12}, "uSv/h", 12, kBlack, Anchor::start);
-    c.text({kMargin, kMargin - 14}, "x right, y up (world frame); squares: doors; markers: monitors", 12, kBlack,
+    c.text({bar_x - 6, bar_top - 12}, "\xC2\xB5Sv/h", 12, kBlack, Anchor::start);
+    c.text({kMargin, kMargin - 24}, "squares: doors (black: anchored); markers: monitors by verdict", 12, kBlack,
            Anchor::start);
   });
 }

@@ -97,10 +97,10 @@ Eigen::Matrix3d covarianceAt(const std::vector<KeyframeRow>& keyframes, double t
 }
 
 RadiationMap placeReadings(const std::vector<ReadingRow>& readings, const std::string& readings_source,
-                           const eval::Trajectory& ggo, const eval::Trajectory& ekf,
+                           const eval::Trajectory& ggo, const eval::Trajectory& ekf, const eval::Trajectory& sms,
                            const std::vector<KeyframeRow>& keyframes, const ChainageModel& chainage,
                            const PlacementOptions& options) {
-  if (ggo.empty() || ekf.empty()) throw ExportError("placing readings: empty trajectory");
+  if (ggo.empty() || ekf.empty() || sms.empty()) throw ExportError("placing readings: empty trajectory");
   const double first_s = std::max(hal::toSeconds(ggo.front().stamp), hal::toSeconds(ekf.front().stamp));
   const double last_s = std::min(hal::toSeconds(ggo.back().stamp), hal::toSeconds(ekf.back().stamp));
   RadiationMap map;
@@ -113,10 +113,11 @@ RadiationMap placeReadings(const std::vector<ReadingRow>& readings, const std::s
     PlacedReading placed;
     placed.reading = r;
     placed.t_placed_s = std::clamp(t, first_s, last_s);
-    bool gap_ggo = false, gap_ekf = false;
+    bool gap_ggo = false, gap_ekf = false, gap_sms = false;
     placed.p_world = positionAt(ggo, placed.t_placed_s, options.max_keyframe_gap_s, gap_ggo);
     placed.p_world_ekf = positionAt(ekf, placed.t_placed_s, options.max_keyframe_gap_s, gap_ekf);
-    if (gap_ggo || gap_ekf) {
+    placed.p_world_sms = positionAt(sms, placed.t_placed_s, options.max_keyframe_gap_s, gap_sms);
+    if (gap_ggo || gap_ekf || gap_sms) {
       ++map.unplaced;
       continue;
     }
@@ -125,6 +126,7 @@ RadiationMap placeReadings(const std::vector<ReadingRow>& readings, const std::s
     placed.sigma_chainage_m = alongDirectionSigma(C, chainage.direction(placed.p_world));
     placed.chainage_m = chainage.chainage(placed.p_world);
     placed.chainage_ekf_m = chainage.chainage(placed.p_world_ekf);
+    placed.chainage_sms_m = chainage.chainage(placed.p_world_sms);
     map.readings.push_back(placed);
   }
   return map;

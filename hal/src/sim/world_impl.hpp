@@ -77,6 +77,7 @@ struct World::Impl {
   std::vector<Door> doors;
   std::vector<Monitor> monitors;
   std::vector<RadiationSource> sources;
+  std::vector<HotSpot> hot_spots;
   std::vector<Stretch> stretches;
   double background_uSv_h = 0;
 

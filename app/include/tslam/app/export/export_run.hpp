@@ -25,6 +25,9 @@ struct ExportOptions {
   int top_view_max_side_px = 1400;  // the top view's longer side
   double error_bin_m = 100.0;       // error against distance: bin width
   double rpe_delta_m = 10.0;        // relative pose error over this distance travelled
+  // Only radiation.csv and the verdicts (monitors.csv, monitor_evidence.csv),
+  // no map, plots or report: what `bench monitors` needs of each run.
+  bool verdicts_only = false;
 };
 
 // With the simulator's truth: how the verdicts found the faulty monitors.
@@ -41,6 +44,7 @@ struct ExportResult {
   std::size_t readings = 0, readings_unplaced = 0;
   std::vector<MonitorVerdict> verdicts;      // GGO placement
   std::vector<MonitorVerdict> verdicts_ekf;  // EKF-only placement
+  std::vector<MonitorVerdict> verdicts_sms;  // SMS-only placement
   std::optional<DetectionScore> score;       // GGO, when sim/monitors_truth.csv exists
   std::optional<DetectionScore> score_ekf;
   std::vector<std::filesystem::path> files;  // written

@@ -2,7 +2,7 @@
 // The radiation map: every probe reading placed where it was taken, on the
 // optimised (GGO) trajectory interpolated at its time, with the position
 // uncertainty from the graph's marginal covariances, its chainage, and the
-// EKF-only placement beside it.
+// EKF-only and SMS-only (open-chain) placements beside it.
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
@@ -61,10 +61,12 @@ struct PlacedReading {
   double t_placed_s = 0.0;                                // the time its position is taken at
   Eigen::Vector3d p_world = Eigen::Vector3d::Zero();      // GGO
   Eigen::Vector3d p_world_ekf = Eigen::Vector3d::Zero();  // EKF only
+  Eigen::Vector3d p_world_sms = Eigen::Vector3d::Zero();  // SMS only
   double sigma_m = 0.0;           // sqrt(trace) of the interpolated marginal position covariance
   double sigma_chainage_m = 0.0;  // its standard deviation along the reference line
   double chainage_m = 0.0;
   double chainage_ekf_m = 0.0;
+  double chainage_sms_m = 0.0;
 };
 
 struct RadiationMap {
@@ -79,7 +81,7 @@ Eigen::Matrix3d covarianceAt(const std::vector<KeyframeRow>& keyframes, double t
 // Places each reading; `readings_source` names the readings file in errors.
 // Throws ExportError (file:line) for a reading outside the run's time span.
 RadiationMap placeReadings(const std::vector<ReadingRow>& readings, const std::string& readings_source,
-                           const eval::Trajectory& ggo, const eval::Trajectory& ekf,
+                           const eval::Trajectory& ggo, const eval::Trajectory& ekf, const eval::Trajectory& sms,
                            const std::vector<KeyframeRow>& keyframes, const ChainageModel& chainage,
                            const PlacementOptions& options = {});
 

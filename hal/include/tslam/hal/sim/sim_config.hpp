@@ -39,7 +39,9 @@ struct RingConfig {
   double door_opening_width_m = 2.0;
   double door_opening_height_m = 2.3;
   double monitor_spacing_m = 150.0;  // mean spacing of fixed radiation monitors (irregular)
-  int faulty_monitors = 3;           // how many monitors are faulty (stuck, offset or dead)
+  int faulty_monitors = 3;           // how many monitors are faulty, drawn at random
+  // Their kinds, in turn (comma-separated: stuck, miscalibrated, dead, drifting, misplaced).
+  std::string monitor_fault_kinds = "stuck,miscalibrated,dead";
   int gallery_count = 4;             // lateral galleries branching off the outer wall
   double gallery_width_m = 3.0;
   double gallery_depth_m = 12.0;
@@ -144,7 +146,21 @@ struct RadiationSimConfig {
   double max_source_uSv_h_at_1m = 40.0;      // strengths drawn uniformly in [0.1, 1] x this
   bool gpio_pulses = false;                  // also emit each count as GPIO rising/falling edges
   int gpio_line = 17;
-  double monitor_offset_factor = 2.5;  // an "offset" faulty monitor reads this x truth
+  double monitor_miscalibration_factor = 2.5;  // a mis-calibrated monitor reads truth x or / this
+  // A drifting monitor's sensitivity moved by a relative amount in [min, max], either way.
+  double monitor_drift_min = 0.6;
+  double monitor_drift_max = 0.9;
+  // A misplaced monitor is listed this far (uniform in [min, max], either way) from where it is.
+  double monitor_misplacement_min_m = 40.0;
+  double monitor_misplacement_max_m = 120.0;
+  // Monitors stand where the losses are: with this on, each has an activated
+  // stretch (a HotSpot) centred within +- hot_spot_offset_m of it, its peak
+  // log-uniform in [hot_spot_min_uSv_h, hot_spot_max_uSv_h].
+  bool monitor_hot_spots = false;
+  double hot_spot_min_uSv_h = 0.5;
+  double hot_spot_max_uSv_h = 20.0;
+  double hot_spot_sigma_m = 12.0;
+  double hot_spot_offset_m = 3.0;
 };
 
 struct SimConfig {

@@ -54,8 +54,16 @@ struct Door {
   double wall_thickness_m = 0.0;
 };
 
-enum class MonitorFault : std::uint8_t { none, stuck, offset, dead };
+// How a fixed monitor can be wrong (docs/simulator.md, "fixed monitors"):
+// stuck at a value unrelated to the field, mis-calibrated by a factor, dead
+// (reads 0), drifting (its sensitivity wandered since calibration), or
+// misplaced (the site's table puts it at the wrong chainage).
+enum class MonitorFault : std::uint8_t { none, stuck, miscalibrated, dead, drifting, misplaced };
 const char* toString(MonitorFault fault) noexcept;
+// The kind named `name`; nullopt if it is none of the above.
+std::optional<MonitorFault> monitorFaultFromString(const std::string& name) noexcept;
+// "stuck,dead" -> the kinds; throws std::invalid_argument naming an unknown one.
+std::vector<MonitorFault> parseMonitorFaultKinds(const std::string& comma_separated);
 
 // A fixed radiation monitor on the tunnel wall.
 struct Monitor {
@@ -64,6 +72,9 @@ struct Monitor {
   double chainage_m = 0.0;
   double reading_uSv_h = 0.0;    // what it reports
   double true_dose_uSv_h = 0.0;  // the field at its position
+  // Where the site's table says it is: its true place, except when misplaced.
+  Eigen::Vector3d listed_position_world = Eigen::Vector3d::Zero();
+  double listed_chainage_m = 0.0;
   MonitorFault fault = MonitorFault::none;
   bool faulty() const noexcept { return fault != MonitorFault::none; }
 };
@@ -72,6 +83,15 @@ struct RadiationSource {
   Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
   double chainage_m = 0.0;
   double dose_uSv_h_at_1m = 0.0;
+};
+
+// An activated stretch of the tunnel (a magnet, a collimator): its dose rate
+// is uniform across the section and falls off along the tunnel as a Gaussian
+// of the chainage, peak_uSv_h * exp(-ds^2 / (2 sigma^2)).
+struct HotSpot {
+  double chainage_m = 0.0;
+  double peak_uSv_h = 0.0;
+  double sigma_m = 0.0;
 };
 
 // A stretch of the route with a special character.
@@ -110,8 +130,9 @@ class World {
   const std::vector<Door>& doors() const noexcept;
   const std::vector<Monitor>& monitors() const noexcept;
   const std::vector<RadiationSource>& radiationSources() const noexcept;
+  const std::vector<HotSpot>& hotSpots() const noexcept;
   const std::vector<Stretch>& stretches() const noexcept;
-  // Dose rate at a point: background + inverse-square point sources.
+  // Dose rate at a point: background + inverse-square point sources + hot spots.
   double doseRate_uSv_h(const Eigen::Vector3d& p_world) const;
   // Number of primitives (for reports and the spatial-index test).
   std::size_t primitiveCount() const noexcept;
