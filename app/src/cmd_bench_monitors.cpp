@@ -4,12 +4,13 @@
 // GGO, EKF and SMS placements, scored against the simulator's truth
 // (exports::DetectionTable). Not part of the test suite: each seed is a
 // survey of ~13 simulated minutes.
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <unistd.h>
 
 #include "commands.hpp"
 #include "tslam/app/config.hpp"
@@ -121,6 +122,7 @@ void runBench(const MonitorBenchOptions& o) {
               << std::setprecision(2) << r.ggo_rms_m << " m, EKF " << r.ekf_rms_m << " m, SMS " << r.sms_rms_m
               << " m\n";
     if (!keep) fs::remove_all(dir);
+    if (i + 1 < o.seeds) std::cerr << "bench monitors: after " << i + 1 << " seeds\n" << table.text();
   }
   if (!keep) fs::remove_all(root);
   if (o.json) {
@@ -141,7 +143,9 @@ void addBenchMonitorsCommand(CLI::App& bench) {
       "survey -> export -> monitor verdicts over simulated seeds with faulty monitors of every kind (dead, stuck, "
       "drifting, mis-calibrated, misplaced): detection and false-alarm rates per placement (GGO, EKF, SMS)");
   auto opt = std::make_shared<MonitorBenchOptions>();
-  cmd->add_option("--seeds", opt->seeds, "how many simulated surveys")->check(CLI::Range(1, 1000))->capture_default_str();
+  cmd->add_option("--seeds", opt->seeds, "how many simulated surveys")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   cmd->add_option("--first-seed", opt->first_seed, "seed of the first survey")->capture_default_str();
   cmd->add_flag("--json", opt->json, "print {placement: {fault kind: {detection_rate, false_alarm_rate, ...}}}");
   cmd->add_option("--config", opt->config_file, "YAML configuration to start from (the bench sets its sim world)")

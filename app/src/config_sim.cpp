@@ -34,8 +34,7 @@ void describe(ConfigVisitor& v, sim::RingConfig& c) {
   v.field("door_opening_height_m", c.door_opening_height_m, "height of the door opening", Range::between(1.5, 3));
   v.field("monitor_spacing_m", c.monitor_spacing_m, "mean spacing of fixed radiation monitors (irregular)",
           Range::atLeast(5));
-  v.field("faulty_monitors", c.faulty_monitors, "how many monitors are faulty (chosen at random)",
-          Range::atLeast(0));
+  v.field("faulty_monitors", c.faulty_monitors, "how many monitors are faulty (chosen at random)", Range::atLeast(0));
   v.field("monitor_fault_kinds", c.monitor_fault_kinds,
           "the faulty monitors' kinds in turn, comma-separated: stuck, miscalibrated, dead, drifting, misplaced");
   v.field("gallery_count", c.gallery_count, "lateral galleries off the outer wall", Range::atLeast(0));

@@ -60,8 +60,8 @@ void writeMonitors(const sim::World& w, const fs::path& table, const fs::path& t
   faults << "id,faulty,fault_kind,true_dose_uSv_h,true_chainage_m\n";
   for (const sim::Monitor& m : w.monitors()) {
     const Eigen::Vector3d& p = m.listed_position_world;
-    out << m.id << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << m.listed_chainage_m << ','
-        << m.reading_uSv_h << '\n';
+    out << m.id << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << m.listed_chainage_m << ',' << m.reading_uSv_h
+        << '\n';
     faults << m.id << ',' << (m.faulty() ? 1 : 0) << ',' << sim::toString(m.fault) << ',' << m.true_dose_uSv_h << ','
            << m.chainage_m << '\n';
   }

@@ -42,7 +42,8 @@ TEST_CASE("a reading is placed on the trajectory interpolated at the middle of i
   TwoKeyframes run;
   const ChainageModel chainage = ChainageModel::alongTrajectory(run.ggo);
   // Counting from 10.5 s to 11.5 s: placed at 11.0 s, half-way between the keyframes.
-  const RadiationMap map = placeReadings({reading(11.5, 30, 2)}, "r.csv", run.ggo, run.ekf, run.ekf, run.keyframes, chainage);
+  const RadiationMap map =
+      placeReadings({reading(11.5, 30, 2)}, "r.csv", run.ggo, run.ekf, run.ekf, run.keyframes, chainage);
   REQUIRE(map.readings.size() == 1);
   const PlacedReading& p = map.readings[0];
   CHECK(p.t_placed_s == Approx(11.0));
@@ -72,10 +73,12 @@ TEST_CASE("a reading outside the run's time span is an error naming the file and
   TwoKeyframes run;
   const ChainageModel chainage = ChainageModel::alongTrajectory(run.ggo);
   const std::vector<ReadingRow> readings{reading(11.0, 5, 2), reading(30.0, 5, 3)};
-  CHECK_THROWS_WITH(placeReadings(readings, "run/radiation_readings.csv", run.ggo, run.ekf, run.ekf, run.keyframes, chainage),
-                    Contains("run/radiation_readings.csv:3:") && Contains("outside the run's time span"));
+  CHECK_THROWS_WITH(
+      placeReadings(readings, "run/radiation_readings.csv", run.ggo, run.ekf, run.ekf, run.keyframes, chainage),
+      Contains("run/radiation_readings.csv:3:") && Contains("outside the run's time span"));
   // Within the tolerance of the ends: held at the end pose.
-  const RadiationMap map = placeReadings({reading(13.0, 5, 2)}, "r.csv", run.ggo, run.ekf, run.ekf, run.keyframes, chainage);
+  const RadiationMap map =
+      placeReadings({reading(13.0, 5, 2)}, "r.csv", run.ggo, run.ekf, run.ekf, run.keyframes, chainage);
   CHECK(map.readings.at(0).p_world.x() == Approx(4.0));
 }
 

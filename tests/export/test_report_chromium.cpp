@@ -61,9 +61,9 @@ TEST_CASE("report.html loads in headless Chromium without errors and shows the p
   CHECK(dom.find_first_not_of(" \n", title + 5) == answer);
   CHECK_THAT(dom.substr(answer, 200), Contains("1 monitor suspected faulty: mon-002"));
   // Each figure has its title, and the legends their entries.
-  for (const char* heading : {"The tunnel straightened along the chainage", "Dose rate against chainage",
-                              "Top view of the tunnel", "Trajectories against the truth (EKF, SMS, GGO)",
-                              "Error against the distance since the last door"})
+  for (const char* heading :
+       {"The tunnel straightened along the chainage", "Dose rate against chainage", "Top view of the tunnel",
+        "Trajectories against the truth (EKF, SMS, GGO)", "Error against the distance since the last door"})
     CHECK_THAT(dom, Contains(std::string("<h2>") + heading + "</h2>"));
   for (const char* entry : {">agrees<", ">suspect<", ">disagrees<", ">not surveyed<", ">truth<", ">ggo<",
                             "\xC2\xB5Sv/h", ">GGO placement<"})

@@ -224,7 +224,8 @@ void addTruthFigures(const fs::path& out, const eval::Trajectory& truth,
   }
   const Plot trajectories = plotTrajectories(paths);
   const Plot door_error = plotErrorSinceDoor(since_door, 25.0);
-  for (const auto& [name, plot] : {std::pair{"trajectories", &trajectories}, std::pair{"error_since_door", &door_error}}) {
+  for (const auto& [name, plot] :
+       {std::pair{"trajectories", &trajectories}, std::pair{"error_since_door", &door_error}}) {
     writePlot(out / name, *plot);
     wrote(out / (std::string(name) + ".svg"));
     wrote(out / (std::string(name) + ".png"));
@@ -315,8 +316,8 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
   const Plot tunnel = plotStraightenedTunnel(map, result.verdicts, doors, world ? world->referenceLength() : 0.0);
   const Plot dose = plotDoseVsChainage(map, result.verdicts, doors);
   const Plot top = plotTopView(top_view.render(), map, result.verdicts, doors);
-  for (const auto& [name, plot] : {std::pair{"tunnel", &tunnel}, std::pair{"dose_vs_chainage", &dose},
-                                   std::pair{"top_view", &top}}) {
+  for (const auto& [name, plot] :
+       {std::pair{"tunnel", &tunnel}, std::pair{"dose_vs_chainage", &dose}, std::pair{"top_view", &top}}) {
     writePlot(out / name, *plot);
     wrote(out / (std::string(name) + ".svg"));
     wrote(out / (std::string(name) + ".png"));
@@ -369,14 +370,15 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
           " counts) give the expected dose rate E = total counts / total counting time; sigma combines "
           "Poisson counting (sqrt of the counts), the field's variation over the window, the placement along the "
           "tunnel (the graph's marginal sigma along the chainage times the field's slope there) and " +
-          fixed(100 * c.relative_tolerance, 0) + " % of E; z = (reading - E) / sigma. The operator's false-alarm rate " +
-          fixed(100 * c.false_alarm_rate, 2) + " % per healthy monitor sets the threshold |z| >= " +
-          fixed(zThreshold(c.false_alarm_rate), 2) + " (suspect; disagrees beyond " +
-          fixed(zThreshold(c.false_alarm_rate / 100), 2) + "); the margin is |z| minus the threshold; less than " +
-          fixed(c.min_counting_s, 0) + " s of counting nearby: not surveyed.",
+          fixed(100 * c.relative_tolerance, 0) +
+          " % of E; z = (reading - E) / sigma. The operator's false-alarm rate " + fixed(100 * c.false_alarm_rate, 2) +
+          " % per healthy monitor sets the threshold |z| >= " + fixed(zThreshold(c.false_alarm_rate), 2) +
+          " (suspect; disagrees beyond " + fixed(zThreshold(c.false_alarm_rate / 100), 2) +
+          "); the margin is |z| minus the threshold; less than " + fixed(c.min_counting_s, 0) +
+          " s of counting nearby: not surveyed.",
       "Readings are placed at the middle of their counting interval, interpolated between keyframes.",
       "Files: radiation.csv, monitors.csv, monitor_evidence.csv, map.ply, tunnel.{png,svg}, "
-          "dose_vs_chainage.{png,svg}, top_view.{png,svg}" +
+      "dose_vs_chainage.{png,svg}, top_view.{png,svg}" +
           std::string(report.accuracy.empty() ? ""
                                               : ", evaluation.json, error_vs_distance.{csv,png,svg}, "
                                                 "trajectories.{png,svg}, error_since_door.{png,svg}") +

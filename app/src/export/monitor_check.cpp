@@ -127,10 +127,10 @@ MonitorStatus classify(double z, const MonitorCriterion& c) {
 
 // The standard normal's quantile (Acklam's rational approximation, relative error < 1.2e-9).
 double normalQuantile(double p) {
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
                              1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
   static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                             6.680131188771972e+01,  -1.328068155288572e+01};
+                             6.680131188771972e+01, -1.328068155288572e+01};
   static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
                              -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
   static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
@@ -202,9 +202,9 @@ std::vector<MonitorVerdict> judgeMonitors(const std::vector<MonitorRow>& monitor
       estimate(v, used, k);
       placementEvidence(v, used, k, chainage, placement);
       const double tolerance = criterion.relative_tolerance * v.expected_uSv_h;
-      v.sigma_uSv_h = std::sqrt(v.sigma_counting_uSv_h * v.sigma_counting_uSv_h +
-                                v.sigma_field_uSv_h * v.sigma_field_uSv_h +
-                                v.sigma_placement_uSv_h * v.sigma_placement_uSv_h + tolerance * tolerance);
+      v.sigma_uSv_h =
+          std::sqrt(v.sigma_counting_uSv_h * v.sigma_counting_uSv_h + v.sigma_field_uSv_h * v.sigma_field_uSv_h +
+                    v.sigma_placement_uSv_h * v.sigma_placement_uSv_h + tolerance * tolerance);
       v.z = (m.reading_uSv_h - v.expected_uSv_h) / v.sigma_uSv_h;
       v.margin = std::abs(v.z) - z_threshold;
       v.status = classify(v.z, criterion);

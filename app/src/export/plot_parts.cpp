@@ -7,7 +7,6 @@
 
 namespace tslam::app::exports {
 
-
 Rgb statusColour(MonitorStatus s) {
   switch (s) {
     case MonitorStatus::agrees: return {26, 150, 65};
@@ -92,6 +91,5 @@ void legend(Canvas& c, Vec2 at, const std::vector<LegendEntry>& entries) {
     at.x() += 40 + 7.0 * static_cast<double>(e.label.size());
   }
 }
-
 
 }  // namespace tslam::app::exports

@@ -106,8 +106,9 @@ Plot plotStraightenedTunnel(const RadiationMap& map, const std::vector<MonitorVe
       if (v.flagged()) c.text(where(v.chainage_m, 2), v.monitor.id, 11, kBlack, Anchor::middle);
     }
     c.text({kLeft, kTop + rows * kRowHeight + 12},
-           "chainage [m], " + format(row_m, 6) + " m per row; markers: monitors at their listed chainage "
-           "(labelled when flagged); black ticks: doors anchored on this run",
+           "chainage [m], " + format(row_m, 6) +
+               " m per row; markers: monitors at their listed chainage "
+               "(labelled when flagged); black ticks: doors anchored on this run",
            11, kBlack, Anchor::start);
   });
 }
@@ -160,8 +161,7 @@ std::vector<SinceDoorSample> errorSinceDoor(const eval::Trajectory& truth, const
   return samples;
 }
 
-Plot plotErrorSinceDoor(const std::vector<std::pair<std::string, std::vector<SinceDoorSample>>>& stages,
-                        double bin_m) {
+Plot plotErrorSinceDoor(const std::vector<std::pair<std::string, std::vector<SinceDoorSample>>>& stages, double bin_m) {
   constexpr int kWidth = 900, kHeight = 420;
   Axes ax;
   ax.corner = {80, 50};

@@ -141,8 +141,8 @@ void verdictTable(std::ostringstream& out, const ReportContent& c) {
         << "</td><td class=\"num\">" << num(v.sigma_uSv_h, 3) << "</td><td class=\"num\">"
         << num(v.sigma_placement_uSv_h, 4) << "</td><td class=\"num\">" << num(v.z, 1) << "</td><td class=\"num\">"
         << fixed(v.z_threshold, 2) << "</td><td class=\"num\">" << num(v.margin, 1) << "</td><td class=\"num\">"
-        << v.readings << "</td><td class=\"num\">" << v.counts << "</td><td class=\"num\">" << fixed(v.counting_s, 0) << "</td><td>"
-        << (i < c.verdicts_ekf.size() ? toString(c.verdicts_ekf[i].status) : "") << "</td>";
+        << v.readings << "</td><td class=\"num\">" << v.counts << "</td><td class=\"num\">" << fixed(v.counting_s, 0)
+        << "</td><td>" << (i < c.verdicts_ekf.size() ? toString(c.verdicts_ekf[i].status) : "") << "</td>";
     if (!truth.empty()) {
       const auto t = truth.find(v.monitor.id);
       out << "<td>" << escapeXml(t == truth.end() ? "?" : t->second) << "</td>";

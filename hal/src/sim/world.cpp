@@ -35,8 +35,8 @@ void applyFault(const RadiationSimConfig& r, const World::Impl& w, Rng& rng, Mon
       m.reading_uSv_h = m.true_dose_uSv_h * (rng.uniform() < 0.5 ? rng.uniform(0.1, 0.4) : rng.uniform(3.0, 8.0));
       break;
     case MonitorFault::miscalibrated:
-      m.reading_uSv_h = m.true_dose_uSv_h * (either_way > 0 ? r.monitor_miscalibration_factor
-                                                            : 1.0 / r.monitor_miscalibration_factor);
+      m.reading_uSv_h = m.true_dose_uSv_h *
+                        (either_way > 0 ? r.monitor_miscalibration_factor : 1.0 / r.monitor_miscalibration_factor);
       break;
     case MonitorFault::drifting:
       m.reading_uSv_h =

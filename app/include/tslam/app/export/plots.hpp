@@ -60,8 +60,7 @@ struct SinceDoorSample {
 std::vector<SinceDoorSample> errorSinceDoor(const eval::Trajectory& truth, const eval::Trajectory& stage,
                                             const std::vector<KeyframeRow>& keyframes);
 // The RMS of those samples per bin_m of distance since the door, one curve per stage.
-Plot plotErrorSinceDoor(const std::vector<std::pair<std::string, std::vector<SinceDoorSample>>>& stages,
-                        double bin_m);
+Plot plotErrorSinceDoor(const std::vector<std::pair<std::string, std::vector<SinceDoorSample>>>& stages, double bin_m);
 
 // One curve per stage: the RMS position error per bin of distance travelled.
 Plot plotErrorVsDistance(const std::vector<std::pair<std::string, std::vector<eval::DistanceBin>>>& stages);
