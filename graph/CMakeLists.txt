@@ -2,6 +2,7 @@ tslam_add_module(graph
   SOURCES
     src/block_system.cpp
     src/g2o_io.cpp
+    src/information.cpp
     src/loop_consistency.cpp
     src/initialisation.cpp
     src/lm_solver.cpp

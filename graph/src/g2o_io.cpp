@@ -91,7 +91,7 @@ struct PendingEdge {
 
 class Reader {
  public:
-  explicit Reader(const std::string& source) : source_(source) {}
+  Reader(const std::string& source, const G2oReadOptions& options) : source_(source), options_(options) {}
 
   void line(std::size_t number, std::string_view text) {
     Line l{source_, number, split(text)};
@@ -112,7 +112,7 @@ class Reader {
   }
 
   G2oFile finish() {
-    G2oFile out{PoseGraph(dimension_.value_or(Dimension::kSE3)), {}, vertices_.size(), 0};
+    G2oFile out{PoseGraph(dimension_.value_or(Dimension::kSE3)), {}, vertices_.size(), 0, repaired_};
     std::set<VertexId> ids;
     for (const auto& [id, T] : vertices_) ids.insert(id);
     for (const PendingEdge& p : edges_) ids.insert(p.edge.from), ids.insert(p.edge.to);
@@ -142,6 +142,11 @@ class Reader {
           " vertices had no VERTEX line: initial estimate composed from edges along a spanning tree" +
           (r.roots > 1 ? " (" + std::to_string(r.roots) + " disconnected components, each rooted at identity)" : ""));
     }
+    if (repaired_ > 0)
+      out.notes.push_back(std::to_string(repaired_) + " of " + std::to_string(edges_.size()) +
+                          " edges had an information matrix that is not positive semi-definite (first on line " +
+                          std::to_string(first_repaired_line_) + "): replaced by policy '" +
+                          informationPolicyName(options_.information) + "'");
     for (const auto& [tag, lines] : unknown_) {
       std::string where;
       for (std::size_t k = 0; k < std::min<std::size_t>(lines.size(), 5); ++k)
@@ -176,8 +181,19 @@ class Reader {
     p.edge.T_from_to = d == Dimension::kSE2 ? se2Pose(l, 3) : se3Pose(l, 3);
     p.edge.information = upperTriangle(l, d == Dimension::kSE2 ? 6 : 10, dof);
     if (d == Dimension::kSE2) p.edge.information.bottomRightCorner<3, 3>().setIdentity();
+    repairInformation(p);
     p.edge.kind = std::abs(p.edge.to - p.edge.from) == 1 ? EdgeKind::kOdometry : EdgeKind::kLoopClosure;
     edges_.push_back(p);
+  }
+
+  // Only the not-PSD defect is repairable: the g2o text stores one triangle,
+  // so the matrix is symmetric, and the reader refused non-finite values.
+  void repairInformation(PendingEdge& p) {
+    const int dof = dimension_ == Dimension::kSE2 ? 3 : 6;
+    if (options_.information == InformationPolicy::kReject || informationDefect(p.edge.information, dof).empty())
+      return;
+    p.edge.information = repairedInformation(p.edge.information, dof, options_.information);
+    if (repaired_++ == 0) first_repaired_line_ = p.line;
   }
 
   void fix(const Line& l) {
@@ -186,6 +202,8 @@ class Reader {
   }
 
   const std::string& source_;
+  const G2oReadOptions options_;
+  std::size_t repaired_ = 0, first_repaired_line_ = 0;
   std::optional<Dimension> dimension_;
   std::map<VertexId, Eigen::Isometry3d> vertices_;
   std::vector<PendingEdge> edges_;
@@ -205,8 +223,8 @@ void writePose(std::ostream& out, const Eigen::Isometry3d& T, Dimension d) {
 
 }  // namespace
 
-G2oFile readG2o(std::istream& in, const std::string& source) {
-  Reader reader(source);
+G2oFile readG2o(std::istream& in, const std::string& source, const G2oReadOptions& options) {
+  Reader reader(source, options);
   std::string text;
   for (std::size_t number = 1; std::getline(in, text); ++number) {
     // A last line without its line end is where a copy or a write was cut:
@@ -220,10 +238,10 @@ G2oFile readG2o(std::istream& in, const std::string& source) {
   return reader.finish();
 }
 
-G2oFile readG2o(const std::filesystem::path& path) {
+G2oFile readG2o(const std::filesystem::path& path, const G2oReadOptions& options) {
   std::ifstream in(path);
   if (!in) throw G2oError(path.string() + ": cannot open");
-  return readG2o(in, path.string());
+  return readG2o(in, path.string(), options);
 }
 
 void writeG2o(std::ostream& out, const PoseGraph& graph) {

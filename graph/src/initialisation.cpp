@@ -2,6 +2,8 @@
 
 #include <Eigen/SVD>
 #include <Eigen/SparseCholesky>
+#include <chrono>
+#include <cmath>
 #include <deque>
 #include <limits>
 #include <stdexcept>
@@ -212,6 +214,43 @@ void chordalInitialise(PoseGraph& graph) {
     T.translation() = t.row(unknown[v]).transpose();
     graph.setEstimate(graph.vertices()[v].id, normalised(T, graph.dimension()));
   }
+}
+
+BestStartSummary optimizeFromBestStart(PoseGraph& graph, const LmOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  auto msSince = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+  };
+  BestStartSummary out;
+  out.given_initial_cost = graph.robustCost();
+  PoseGraph chordal = graph;
+  OptimizeSummary from_chordal;
+  out.chordal_cost = std::numeric_limits<double>::infinity();
+  try {
+    chordalInitialise(chordal);
+    out.chordal_ms = msSince(start);
+    from_chordal = chordal.optimize(options);
+    if (std::isfinite(from_chordal.cost_final)) out.chordal_cost = from_chordal.cost_final;
+    out.solves = 1;
+  } catch (const std::exception&) {
+    // A relaxation that cannot be solved (a singular rotation system):
+    // the given estimate is the only start.
+  }
+  if (out.solves == 0 || out.given_initial_cost < out.chordal_cost) {
+    const OptimizeSummary from_given = graph.optimize(options);
+    ++out.solves;
+    if (out.solves == 1 || from_given.cost_final <= out.chordal_cost) {
+      out.summary = from_given;
+      out.start = "given";
+      out.summary.solve_ms = msSince(start);
+      return out;
+    }
+  }
+  graph = std::move(chordal);
+  out.summary = from_chordal;
+  out.start = "chordal";
+  out.summary.solve_ms = msSince(start);
+  return out;
 }
 
 }  // namespace tslam::graph

@@ -1,10 +1,11 @@
 // Storage of the pose graph; the solver is in lm_solver.cpp.
 #include "tslam/graph/pose_graph.hpp"
 
-#include <Eigen/Eigenvalues>
+#include <cmath>
 #include <stdexcept>
 
 #include "solver_cache.hpp"
+#include "tslam/graph/information.hpp"
 #include "tslam/graph/residuals.hpp"
 
 namespace tslam::graph {
@@ -17,16 +18,8 @@ bool isPlanar(const Eigen::Isometry3d& T) {
 }
 
 void checkInformation(const Matrix6d& information, int dof, const std::string& what) {
-  const Eigen::MatrixXd block = information.topLeftCorner(dof, dof);
-  if (!block.allFinite()) throw std::invalid_argument(what + ": information matrix has non-finite entries");
-  if ((block - block.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + block.cwiseAbs().maxCoeff()))
-    throw std::invalid_argument(what + ": information matrix is not symmetric");
-  // A direction with no information is legitimate (a degenerate match);
-  // its eigenvalue is zero up to round-off, hence the tolerance.
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(block, Eigen::EigenvaluesOnly);
-  const double tolerance = 1e-9 * (1.0 + block.cwiseAbs().maxCoeff());
-  if (eigen.info() != Eigen::Success || eigen.eigenvalues().minCoeff() < -tolerance)
-    throw std::invalid_argument(what + ": information matrix is not positive semi-definite");
+  if (const std::string defect = informationDefect(information, dof); !defect.empty())
+    throw std::invalid_argument(what + ": information matrix " + defect);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 tslam_add_test_suite(tslam_graph_tests
   SOURCES
     test_g2o_io.cpp
+    test_information.cpp
     test_initialisation.cpp
     test_loop_consistency.cpp
     test_neighbour_search.cpp

@@ -86,8 +86,6 @@ TEST_CASE("each malformed g2o line is an error naming the source and line") {
       {v0 + "VERTEX_SE2 1 0 0 0\n", "mem.g2o:2: VERTEX_SE2: mixes SE(2) and SE(3)"},
       {v0 + "EDGE_SE3:QUAT 0 1 0 0 0 0 0 0 1 1 0 0\n", "mem.g2o:2: EDGE_SE3:QUAT: expected 30 values, found 12"},
       {v0 + "EDGE_SE3:QUAT 0 0 1 0 0 0 0 0 1" + info21 + "\n", "mem.g2o:2: edge 0 -> 0: connects a vertex to itself"},
-      {"VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 0 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 -1 0 1\n",
-       "mem.g2o:3: edge 0 -> 1: information matrix is not positive semi-definite"},
       {"VERTEX_SE2 0 0 0 0\nFIX\n", "mem.g2o:2: FIX: expected at least one vertex id"},
       {"VERTEX_SE2 0 0 0 0\nFIX 9\n", "mem.g2o:2: FIX: unknown vertex 9"},
   };
@@ -96,6 +94,10 @@ TEST_CASE("each malformed g2o line is an error naming the source and line") {
     CHECK_THROWS_AS(parse(text), G2oError);
     CHECK_THROWS_WITH(parse(text), Catch::Contains(message));
   }
+  // Not PSD is an error under the reject policy only (test_information.cpp).
+  std::istringstream indefinite("VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 0 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 -1 0 1\n");
+  CHECK_THROWS_WITH(readG2o(indefinite, "mem.g2o", {InformationPolicy::kReject}),
+                    Catch::Contains("mem.g2o:3: edge 0 -> 1: information matrix is not positive semi-definite"));
   CHECK_THROWS_WITH(readG2o(std::filesystem::path("/nonexistent/x.g2o")),
                     Catch::Contains("/nonexistent/x.g2o: cannot open"));
 }

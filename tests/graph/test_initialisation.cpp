@@ -57,3 +57,35 @@ TEST_CASE("spanning tree composition keeps known vertices and follows odometry")
   CHECK(two.estimate(2).isApprox(Eigen::Isometry3d::Identity()));
   CHECK(two.estimate(3).isApprox(e.T_from_to, 1e-12));
 }
+
+TEST_CASE("the best-start solve keeps the lower minimum of the chordal and the given start") {
+  std::mt19937 rng(14);
+  test::RingGraph ring = test::ringGraph(60, Dimension::kSE3, rng, 0.02, 0.01);
+  ring.graph.setFixed(0, true);
+  PoseGraph optimum = ring.graph;
+  optimum.optimize();
+
+  SECTION("a far given start: the chordal start alone (the given one costs more than its minimum)") {
+    PoseGraph g = ring.graph;
+    for (int k = 1; k < 60; ++k) g.setEstimate(k, test::randomPose(rng, 10));
+    PoseGraph given_only = g;
+    given_only.optimize();
+    const BestStartSummary s = optimizeFromBestStart(g);
+    CHECK(s.start == "chordal");
+    CHECK(s.solves == 1);
+    CHECK(s.given_initial_cost > s.chordal_cost);
+    CHECK(g.chi2() == Approx(s.summary.chi2_final));
+    CHECK(g.chi2() <= given_only.chi2() * (1.0 + 1e-9));
+    CHECK(g.chi2() == Approx(optimum.chi2()).epsilon(1e-5));
+  }
+  SECTION("a given start below what the chordal start reaches is solved too and kept") {
+    LmOptions one_step;
+    one_step.max_iterations = 1;  // the chordal run stops above the optimum
+    PoseGraph g = optimum;
+    const BestStartSummary s = optimizeFromBestStart(g, one_step);
+    CHECK(s.solves == 2);
+    CHECK(s.start == "given");
+    CHECK(s.given_initial_cost < s.chordal_cost);
+    CHECK(g.chi2() <= optimum.chi2() * (1.0 + 1e-12));
+  }
+}

@@ -25,4 +25,21 @@ SpanningTreeReport composeSpanningTree(PoseGraph& graph, std::vector<bool> known
 // estimate; a component without one is anchored at its first vertex.
 void chordalInitialise(PoseGraph& graph);
 
+// The batch solve that does not depend on the caller's start: LM from the
+// chordal relaxation, and LM from the graph's own estimate too when that
+// estimate already costs less than the chordal start's minimum (LM only
+// descends, so that run ends lower still). The graph keeps the lower of the
+// two minima (robust cost, i.e. chi2 without kernels). From a file's
+// odometry-composed estimate the chordal start avoids the local minima
+// (torus3D: chi2 14,575 instead of 19,972) and needs fewer iterations.
+struct BestStartSummary {
+  OptimizeSummary summary;    // of the solve that was kept
+  std::string start;          // "chordal" or "given" (the graph's estimate)
+  int solves = 0;             // LM runs: 1 or 2
+  double chordal_cost = 0.0;  // minimum reached from the chordal start (inf if the relaxation failed)
+  double given_initial_cost = 0.0;
+  double chordal_ms = 0.0;  // the relaxation's wall time (included in summary.solve_ms)
+};
+BestStartSummary optimizeFromBestStart(PoseGraph& graph, const LmOptions& options = {});
+
 }  // namespace tslam::graph
