@@ -56,17 +56,14 @@ double cpuMs() {
   return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
-const std::vector<std::string> kDatasets{"intel.g2o",
-                                         "MIT.g2o",
-                                         "CSAIL.g2o",
-                                         "manhattan.g2o",
-                                         "kitti_00.g2o",
-                                         "kitti_05.g2o",
-                                         "smallGrid3D.g2o",
-                                         "sphere2500.g2o",
-                                         "torus3D.g2o",
-                                         "parking-garage.g2o",
-                                         "sphere_bignoise_vertex3.g2o"};
+// Every g2o file of the folder, by name.
+std::vector<std::string> allDatasets(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().extension() == ".g2o") out.push_back(entry.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
 
 std::vector<std::string> only_datasets;  // from the command line; empty: all
 std::string only_section;                // from the command line; empty: all
@@ -101,16 +98,19 @@ void reportTimeToPeerChi2(const PoseGraph& initial, double peer_chi2, double pee
 
 void compareWithCeres(const fs::path& dir) {
   std::printf(
-      "\n== chi2 (g2o convention) and process CPU time (best of %d, alternating), from the file's initial "
-      "estimate ==\n",
+      "\n== chi2 (g2o convention) and process CPU time (best of %d, alternating): ours with its default "
+      "(optimizeFromBestStart: chordal start, and the file's when it costs less than that minimum), Ceres from "
+      "the file's estimate ==\n",
       repeats);
-  std::printf("%-28s %6s %6s %12s | %14s %4s %11s | %14s %4s %12s | %9s %10s\n", "dataset", "V", "E", "chi2 init",
-              "ours chi2", "it", "ours cpu ms", "ceres chi2", "it", "ceres cpu ms", "cpu ratio", "chi2 rel");
-  for (const std::string& name : kDatasets) {
+  std::printf("%-28s %6s %6s %12s | %14s %4s %-7s %11s | %14s %4s %12s | %9s %10s\n", "dataset", "V", "E",
+              "chi2 init", "ours chi2", "it", "start", "ours cpu ms", "ceres chi2", "it", "ceres cpu ms", "speedup",
+              "chi2 rel");
+  for (const std::string& name : allDatasets(dir)) {
     if (!wanted(name) || !fs::exists(dir / name)) continue;
     const G2oFile file = readG2o(dir / name);
     PoseGraph ours;
     OptimizeSummary s;
+    BestStartSummary best;
     double ours_ms = 1e300;
 #ifdef TSLAM_HAVE_CERES
     PoseGraph peer;
@@ -120,7 +120,8 @@ void compareWithCeres(const fs::path& dir) {
     for (int r = 0; r < repeats; ++r) {
       ours = file.graph;
       const double start = cpuMs();
-      s = ours.optimize();
+      best = optimizeFromBestStart(ours);
+      s = best.summary;
       ours_ms = std::min(ours_ms, cpuMs() - start);
 #ifdef TSLAM_HAVE_CERES
       peer = file.graph;
@@ -129,13 +130,16 @@ void compareWithCeres(const fs::path& dir) {
       ceres_ms = std::min(ceres_ms, cpuMs() - ceres_start);
 #endif
     }
-    std::printf("%-28s %6zu %6zu %12.6g | %14.8g %4d %11.1f |", name.c_str(), ours.vertices().size(),
-                ours.edges().size(), s.chi2_initial, s.chi2_final, s.iterations, ours_ms);
+    std::printf("%-28s %6zu %6zu %12.6g | %14.8g %4d %-7s %11.1f |", name.c_str(), ours.vertices().size(),
+                ours.edges().size(), file.graph.chi2(), s.chi2_final, s.iterations, best.start.c_str(), ours_ms);
 #ifdef TSLAM_HAVE_CERES
-    std::printf(" %14.8g %4d %12.1f | %9.3f %10.2e\n", peer.chi2(), c.iterations, ceres_ms, ours_ms / ceres_ms,
+    std::printf(" %14.8g %4d %12.1f | %9.2f %10.2e\n", peer.chi2(), c.iterations, ceres_ms, ceres_ms / ours_ms,
                 (s.chi2_final - peer.chi2()) / peer.chi2());
     std::printf("    stop: ours %s; Ceres: %s\n", terminationName(s.termination).c_str(), c.termination.c_str());
     if (ours_ms > ceres_ms) reportTimeToPeerChi2(file.graph, peer.chi2(), ceres_ms);
+    if (file.repaired_information > 0)
+      std::printf("    %zu information matrices not PSD: both solvers see the reader's nearest-PSD repair\n",
+                  file.repaired_information);
 #else
     std::printf(" %14s %4s %9s | %9s %10s\n", "(no Ceres)", "-", "-", "-", "-");
 #endif

@@ -2,6 +2,7 @@
 // The Ceres peer of the benchmark: the same g2o-convention residual
 // (translation of E in the measurement frame, vector part of q_E), autodiff,
 // LM with SPARSE_NORMAL_CHOLESKY on one thread, the same fixed vertices.
+#include <Eigen/Eigenvalues>
 #include <ceres/ceres.h>
 
 #include <chrono>
@@ -57,6 +58,14 @@ struct Se2Residual {
   }
 };
 
+// S with S^T S = Omega from the eigen decomposition: unlike LL^T it exists
+// for a PSD Omega with a zero eigenvalue (the reader's nearest-PSD repair).
+template <int D>
+Eigen::Matrix<double, D, D> squareRoot(const Matrix6d& information) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, D, D>> eigen(information.topLeftCorner<D, D>());
+  return eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * eigen.eigenvectors().transpose();
+}
+
 }  // namespace ceres_peer
 
 // Solves `graph` (edges only, no priors) in place; `also_fixed` are held
@@ -76,13 +85,13 @@ inline CeresResult solveWithCeres(PoseGraph& graph, const std::vector<VertexId>&
   for (const Edge& e : graph.edges()) {
     const std::size_t a = graph.vertexIndex(e.from), b = graph.vertexIndex(e.to);
     if (planar) {
-      const Eigen::Matrix3d L = e.information.topLeftCorner<3, 3>().llt().matrixL();
+      const Eigen::Matrix3d L = ceres_peer::squareRoot<3>(e.information).transpose();
       auto* cost = new ceres::AutoDiffCostFunction<ceres_peer::Se2Residual, 3, 3, 3>(new ceres_peer::Se2Residual{
           e.T_from_to.translation().x(), e.T_from_to.translation().y(),
           std::atan2(e.T_from_to.linear()(1, 0), e.T_from_to.linear()(0, 0)), L.transpose()});
       problem.AddResidualBlock(cost, nullptr, xyth[a].data(), xyth[b].data());
     } else {
-      const Matrix6d L = e.information.llt().matrixL();
+      const Matrix6d L = ceres_peer::squareRoot<6>(e.information).transpose();
       auto* cost = new ceres::AutoDiffCostFunction<ceres_peer::Se3Residual, 6, 3, 4, 3, 4>(new ceres_peer::Se3Residual{
           Eigen::Quaterniond(e.T_from_to.linear()), e.T_from_to.translation(), L.transpose()});
       problem.AddResidualBlock(cost, nullptr, t[a].data(), q[a].coeffs().data(), t[b].data(), q[b].coeffs().data());
