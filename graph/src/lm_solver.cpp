@@ -100,13 +100,17 @@ void appendPositions(const std::vector<bool>& held, std::vector<int>& position) 
 // structure was unchanged (everything reused).
 bool updateStructure(const PoseGraph& g, Cache& c, const LmOptions& options, bool& reused_ordering) {
   const std::size_t n = g.vertices().size();
-  if (c.analysed && c.vertices == n && c.edges == g.edges().size() && c.priors == g.priors().size()) return true;
+  if (c.analysed && c.vertices == n && c.edges == g.edges().size() && c.priors == g.priors().size() &&
+      c.attitude_priors == g.attitudePriors().size())
+    return true;
   for (std::size_t e = c.edges; e < g.edges().size(); ++e) {
     c.edge_i.push_back(static_cast<int>(g.vertexIndex(g.edges()[e].from)));
     c.edge_j.push_back(static_cast<int>(g.vertexIndex(g.edges()[e].to)));
   }
   for (std::size_t p = c.priors; p < g.priors().size(); ++p)
     c.prior_v.push_back(static_cast<int>(g.vertexIndex(g.priors()[p].vertex)));
+  for (std::size_t p = c.attitude_priors; p < g.attitudePriors().size(); ++p)
+    c.attitude_v.push_back(static_cast<int>(g.vertexIndex(g.attitudePriors()[p].vertex)));
   c.gauge_fixed = gaugeVertices(g, c);
   std::vector<bool> held(n, false);
   std::vector<int> free_vertices;
@@ -132,7 +136,7 @@ bool updateStructure(const PoseGraph& g, Cache& c, const LmOptions& options, boo
     if (a >= 0 && b >= 0) pairs.emplace_back(a, b);
   }
   c.system.build(g.vertexDof(), static_cast<int>(free_vertices.size()), std::move(pairs));
-  c.edge_ii.clear(), c.edge_jj.clear(), c.edge_ij.clear(), c.prior_jj.clear();
+  c.edge_ii.clear(), c.edge_jj.clear(), c.edge_ij.clear(), c.prior_jj.clear(), c.attitude_jj.clear();
   for (std::size_t e = 0; e < c.edge_i.size(); ++e) {
     const int a = c.position[c.edge_i[e]], b = c.position[c.edge_j[e]];
     c.edge_ii.push_back(c.system.slot(a, a));
@@ -140,8 +144,10 @@ bool updateStructure(const PoseGraph& g, Cache& c, const LmOptions& options, boo
     c.edge_ij.push_back(a >= 0 && b >= 0 ? c.system.slot(a, b) : detail::BlockSlot{});
   }
   for (int v : c.prior_v) c.prior_jj.push_back(c.system.slot(c.position[v], c.position[v]));
+  for (int v : c.attitude_v) c.attitude_jj.push_back(c.system.slot(c.position[v], c.position[v]));
   c.cholesky.analyzePattern(c.system.matrix(), g.vertexDof());
   c.vertices = n, c.edges = g.edges().size(), c.priors = g.priors().size();
+  c.attitude_priors = g.attitudePriors().size();
   c.analysed = true;
   return false;
 }
@@ -160,6 +166,7 @@ class LmProblem {
       measurements_.push_back({M::pose(e.T_from_to), e.information.topLeftCorner<D, D>(), e.kernel});
     for (const Prior& p : g.priors())
       priors_.push_back({M::pose(p.T_world_vertex), p.information.topLeftCorner<D, D>(), p.kernel});
+    attitudes_ = g.attitudePriors();  // SE(3) only (addAttitudePrior refuses them in SE(2) graphs)
   }
 
   // Robust cost and plain chi2 at `poses`.
@@ -175,6 +182,14 @@ class LmProblem {
           M::error(poses[cache_.edge_i[k]], poses[cache_.edge_j[k]], measurements_[k].Z, nullptr, nullptr));
     for (std::size_t k = 0; k < priors_.size(); ++k)
       add(priors_[k], M::error(origin_, poses[cache_.prior_v[k]], priors_[k].Z, nullptr, nullptr));
+    if constexpr (D == 6) {
+      for (std::size_t k = 0; k < attitudes_.size(); ++k) {
+        const Eigen::Vector2d e = attitudeError(poses[cache_.attitude_v[k]], attitudes_[k].up_vertex);
+        const double s = e.dot(attitudes_[k].information * e);
+        chi2 += s;
+        cost += attitudes_[k].kernel.rho(s);
+      }
+    }
     return {cost, chi2};
   }
 
@@ -219,6 +234,7 @@ class LmProblem {
       Block::template block<D>(values, cache_.prior_jj[k]).noalias() += JjW * Jj;
       gradient.template segment<D>(pv * D).noalias() += JjW * e;
     }
+    if constexpr (D == 6) lineariseAttitudes(values, gradient);
   }
 
   std::vector<Pose> retracted(const Eigen::VectorXd& delta) const {
@@ -238,6 +254,19 @@ class LmProblem {
   std::vector<Pose>& poses() { return poses_; }
 
  private:
+  void lineariseAttitudes(double* values, Eigen::VectorXd& gradient) const {
+    Eigen::Matrix<double, 2, 6> J;
+    for (std::size_t k = 0; k < attitudes_.size(); ++k) {
+      const int v = cache_.attitude_v[k], pv = cache_.position[v];
+      if (pv < 0) continue;
+      const AttitudePrior& a = attitudes_[k];
+      const Eigen::Vector2d e = attitudeError(poses_[v], a.up_vertex, &J);
+      const Eigen::Matrix<double, 6, 2> JW = J.transpose() * (a.kernel.weight(e.dot(a.information * e)) * a.information);
+      Block::template block<6>(values, cache_.attitude_jj[k]).noalias() += JW * J;
+      gradient.template segment<6>(pv * 6).noalias() += JW * e;
+    }
+  }
+
   using Block = detail::BlockSystem;
   struct Measurement {
     Pose Z;
@@ -247,6 +276,7 @@ class LmProblem {
   Cache& cache_;
   std::vector<Pose> poses_;
   std::vector<Measurement> measurements_, priors_;
+  std::vector<AttitudePrior> attitudes_;
   Pose origin_{};
 };
 

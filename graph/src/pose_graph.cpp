@@ -44,6 +44,7 @@ PoseGraph::PoseGraph(const PoseGraph& other)
       vertices_(other.vertices_),
       edges_(other.edges_),
       priors_(other.priors_),
+      attitude_priors_(other.attitude_priors_),
       index_(other.index_) {}
 PoseGraph& PoseGraph::operator=(const PoseGraph& other) {
   if (this != &other) *this = PoseGraph(other);
@@ -85,6 +86,19 @@ std::size_t PoseGraph::addPrior(const Prior& prior) {
   checkInformation(prior.information, vertexDof(), what);
   priors_.push_back(prior);
   return priors_.size() - 1;
+}
+
+std::size_t PoseGraph::addAttitudePrior(const AttitudePrior& prior) {
+  const std::string what = "attitude prior on vertex " + std::to_string(prior.vertex);
+  if (!hasVertex(prior.vertex)) throw std::invalid_argument(what + ": unknown vertex");
+  if (dimension_ == Dimension::kSE2) throw std::invalid_argument(what + ": an SE(2) graph has no roll or pitch");
+  if (!prior.up_vertex.allFinite() || std::abs(prior.up_vertex.norm() - 1.0) > 1e-6)
+    throw std::invalid_argument(what + ": the up direction is not a unit vector");
+  Matrix6d information = Matrix6d::Zero();
+  information.topLeftCorner<2, 2>() = prior.information;
+  checkInformation(information, 2, what);
+  attitude_priors_.push_back(prior);
+  return attitude_priors_.size() - 1;
 }
 
 std::size_t PoseGraph::vertexIndex(VertexId id) const {
@@ -134,6 +148,10 @@ double sumOverMeasurements(const PoseGraph& g, Fn&& per_measurement) {
   for (const Prior& p : g.priors())
     total += per_measurement(
         p.kernel, chi2(Eigen::Isometry3d::Identity(), g.estimate(p.vertex), p.T_world_vertex, p.information));
+  for (const AttitudePrior& a : g.attitudePriors()) {
+    const Eigen::Vector2d e = attitudeError(toSe3(g.estimate(a.vertex)), a.up_vertex);
+    total += per_measurement(a.kernel, e.dot(a.information * e));
+  }
   return total;
 }
 

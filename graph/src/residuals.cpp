@@ -127,4 +127,26 @@ Eigen::Vector3d se2Error(const Se2Pose& Ti, const Se2Pose& Tj, const Se2Pose& Z,
   return e;
 }
 
+Eigen::Matrix<double, 3, 2> acrossBasis(const Eigen::Vector3d& up) {
+  // The axis least aligned with `up` makes the best-conditioned cross product.
+  Eigen::Index least = 0;
+  up.cwiseAbs().minCoeff(&least);
+  const Eigen::Vector3d first = up.cross(Eigen::Vector3d::Unit(least)).normalized();
+  Eigen::Matrix<double, 3, 2> B;
+  B << first, up.cross(first).normalized();
+  return B;
+}
+
+Eigen::Vector2d attitudeError(const Se3Pose& T, const Eigen::Vector3d& up_measured, Eigen::Matrix<double, 2, 6>* J) {
+  const Eigen::Matrix<double, 3, 2> B = acrossBasis(up_measured);
+  const Eigen::Vector3d up = T.R.transpose() * Eigen::Vector3d::UnitZ();
+  if (J) {
+    Eigen::Matrix3d up_skew;
+    up_skew << 0, -up.z(), up.y(), up.z(), 0, -up.x(), -up.y(), up.x(), 0;
+    J->leftCols<3>().setZero();
+    J->rightCols<3>() = B.transpose() * up_skew;
+  }
+  return B.transpose() * up;
+}
+
 }  // namespace tslam::graph

@@ -222,3 +222,66 @@ TEST_CASE("bad input to the graph is refused with a message naming it") {
   PoseGraph planar(Dimension::kSE2);
   CHECK_THROWS_WITH(planar.addVertex(0, translation(0, 0, 1)), Catch::Contains("not planar"));
 }
+
+TEST_CASE("attitude priors hold a chain's roll and pitch against tilted edges and leave its heading alone") {
+  // 40 vertices 1 m apart along x; each edge measures the step with a pitch
+  // of +0.05 deg and a yaw of +0.2 deg (a scan matcher's bias), and the IMU
+  // says level at every vertex. Without the priors the chain pitches 2 deg.
+  constexpr double kDeg = M_PI / 180.0;
+  Eigen::Isometry3d step = translation(1, 0, 0);
+  step.linear() = (Eigen::AngleAxisd(0.2 * kDeg, Eigen::Vector3d::UnitZ()) *
+                   Eigen::AngleAxisd(0.05 * kDeg, Eigen::Vector3d::UnitY()))
+                      .toRotationMatrix();
+  for (bool with_priors : {false, true}) {
+    PoseGraph g;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    g.addVertex(0, T, true);
+    for (VertexId i = 1; i < 40; ++i) {
+      T = T * step;
+      g.addVertex(i, T);
+      Edge e = edgeBetween(i - 1, i, step);
+      e.information.diagonal() << 1e4, 1e4, 1e4, 4e4, 4e4, 4e4;  // 1 cm, 0.57 deg (g2o half angle)
+      g.addEdge(e);
+      if (!with_priors) continue;
+      AttitudePrior prior;
+      prior.vertex = i;
+      prior.up_vertex = Eigen::Vector3d::UnitZ();
+      prior.information = Eigen::Matrix2d::Identity() / (0.02 * kDeg * 0.02 * kDeg);
+      g.addAttitudePrior(prior);
+    }
+    g.optimize();
+    double max_tilt_deg = 0.0;
+    for (VertexId i = 0; i < 40; ++i) {
+      const Eigen::Vector3d up = g.estimate(i).linear().transpose() * Eigen::Vector3d::UnitZ();
+      max_tilt_deg = std::max(max_tilt_deg, std::acos(std::min(1.0, up.z())) / kDeg);
+    }
+    const Eigen::Matrix3d R_last = g.estimate(39).linear();
+    const double yaw_last_deg = std::atan2(R_last(1, 0), R_last(0, 0)) / kDeg;
+    INFO("priors " << with_priors << ": max tilt " << max_tilt_deg << " deg, last yaw " << yaw_last_deg << " deg");
+    if (with_priors) {
+      CHECK(max_tilt_deg < 0.05);
+      CHECK(yaw_last_deg == Approx(39 * 0.2).margin(0.01));  // the heading is the edges' alone
+      CHECK(g.chi2() > 0.0);
+    } else {
+      CHECK(max_tilt_deg > 1.5);
+    }
+  }
+}
+
+TEST_CASE("bad attitude priors are refused with a message naming them") {
+  PoseGraph g;
+  g.addVertex(0, Eigen::Isometry3d::Identity());
+  AttitudePrior prior;
+  prior.vertex = 3;
+  CHECK_THROWS_WITH(g.addAttitudePrior(prior), Catch::Contains("attitude prior on vertex 3: unknown vertex"));
+  prior.vertex = 0;
+  prior.up_vertex = Eigen::Vector3d(0, 0, 2);
+  CHECK_THROWS_WITH(g.addAttitudePrior(prior), Catch::Contains("not a unit vector"));
+  prior.up_vertex = Eigen::Vector3d::UnitZ();
+  prior.information(1, 1) = -1.0;
+  CHECK_THROWS_WITH(g.addAttitudePrior(prior), Catch::Contains("not positive semi-definite"));
+  PoseGraph planar(Dimension::kSE2);
+  planar.addVertex(0, Eigen::Isometry3d::Identity());
+  prior.information = Eigen::Matrix2d::Identity();
+  CHECK_THROWS_WITH(planar.addAttitudePrior(prior), Catch::Contains("no roll or pitch"));
+}

@@ -116,3 +116,36 @@ TEST_CASE("robust kernel weights are the derivative of rho which is quadratic ne
   CHECK(RobustKernel{KernelType::kDcs, 1.0}.weight(100.0) < 0.01);
   CHECK_THROWS_WITH(kernelTypeFromName("tukey"), Catch::Contains("unknown robust kernel 'tukey'"));
 }
+
+TEST_CASE("the attitude error's Jacobian matches numerical differentiation, and it ignores heading and position") {
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Se3Pose T = toSe3(test::randomPose(rng));
+    const Eigen::Vector3d up = (fromSe3(T).linear().transpose() * Eigen::Vector3d::UnitZ() +
+                                0.1 * Eigen::Vector3d::Random())
+                                   .normalized();
+    Eigen::Matrix<double, 2, 6> J;
+    attitudeError(T, up, &J);
+    Eigen::Matrix<double, 2, 6> J_num;
+    for (int k = 0; k < 6; ++k) {
+      Vector6d d = Vector6d::Zero();
+      d[k] = 1e-6;
+      J_num.col(k) = (attitudeError(retract(T, d), up) - attitudeError(retract(T, (-d).eval()), up)) / 2e-6;
+    }
+    INFO("trial " << trial);
+    CHECK((J - J_num).cwiseAbs().maxCoeff() < 1e-6);
+    CHECK(J.leftCols<3>().isZero());
+  }
+  // A heading turn about the world's z changes nothing; a pitch of 0.1 deg
+  // reads 0.1 deg.
+  Se3Pose T;
+  T.R = Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector3d up = T.R.transpose() * Eigen::Vector3d::UnitZ();
+  Se3Pose turned = T;
+  turned.R = Eigen::AngleAxisd(1.3, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.R;
+  turned.t = Eigen::Vector3d(5, -2, 1);
+  CHECK(attitudeError(turned, up).norm() < 1e-12);
+  Se3Pose pitched = T;
+  pitched.R = Eigen::AngleAxisd(0.02 + 0.1 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  CHECK(attitudeError(pitched, up).norm() == Approx(0.1 * M_PI / 180).epsilon(1e-4));
+}

@@ -57,6 +57,18 @@ struct Prior {
   RobustKernel kernel;
 };
 
+// A measurement of one vertex's roll and pitch alone: the world's up
+// direction seen in the vertex frame (the IMU's gravity, unit length). Its
+// error is R^T z_world - up_vertex across up_vertex (2 components, radians
+// for small angles, residuals.hpp attitudeError), so no heading and no
+// position enter it. SE(3) graphs only.
+struct AttitudePrior {
+  VertexId vertex = 0;
+  Eigen::Vector3d up_vertex = Eigen::Vector3d::UnitZ();
+  Eigen::Matrix2d information = Eigen::Matrix2d::Identity();
+  RobustKernel kernel;
+};
+
 enum class Termination {
   kFunctionTolerance,   // relative cost decrease below function_tolerance
   kParameterTolerance,  // step norm below parameter_tolerance
@@ -116,6 +128,9 @@ class PoseGraph {
   // Throws std::invalid_argument naming the unknown vertex / bad information.
   std::size_t addEdge(const Edge& edge);
   std::size_t addPrior(const Prior& prior);
+  // Throws std::invalid_argument on an unknown vertex, an SE(2) graph, a
+  // direction that is not unit length or a bad information matrix.
+  std::size_t addAttitudePrior(const AttitudePrior& prior);
 
   bool hasVertex(VertexId id) const { return index_.count(id) != 0; }
   const Vertex& vertex(VertexId id) const;
@@ -129,6 +144,7 @@ class PoseGraph {
   const std::vector<Vertex>& vertices() const noexcept { return vertices_; }
   const std::vector<Edge>& edges() const noexcept { return edges_; }
   const std::vector<Prior>& priors() const noexcept { return priors_; }
+  const std::vector<AttitudePrior>& attitudePriors() const noexcept { return attitude_priors_; }
   // Mutable access to measurements (information, kernel); the structure
   // (from/to) must not be changed through it.
   Edge& edge(std::size_t index) { return edges_.at(index); }
@@ -164,6 +180,7 @@ class PoseGraph {
   std::vector<Vertex> vertices_;
   std::vector<Edge> edges_;
   std::vector<Prior> priors_;
+  std::vector<AttitudePrior> attitude_priors_;
   std::unordered_map<VertexId, std::size_t> index_;
   std::unique_ptr<SolverCache> cache_;  // symbolic analysis reused across optimize() calls
 };

@@ -56,4 +56,14 @@ Vector6d se3Error(const Se3Pose& Ti, const Se3Pose& Tj, const Se3Pose& Z, Matrix
 Eigen::Vector3d se2Error(const Se2Pose& Ti, const Se2Pose& Tj, const Se2Pose& Z, Eigen::Matrix3d* J_i = nullptr,
                          Eigen::Matrix3d* J_j = nullptr);
 
+// Roll/pitch error of a pose against a measured up direction u_m (the
+// world's z seen in the body frame, unit): e = B^T (R^T z_world), B two unit
+// vectors across u_m, so e = 0 when the pose's up is u_m, whatever its
+// heading, and |e| is the tilt error in radians for small errors. J is with
+// respect to the right perturbation (dt, dw): d(R^T z) / dw = [R^T z]x.
+Eigen::Vector2d attitudeError(const Se3Pose& T, const Eigen::Vector3d& up_measured,
+                              Eigen::Matrix<double, 2, 6>* J = nullptr);
+// B of attitudeError: the two unit vectors across `up` it measures along.
+Eigen::Matrix<double, 3, 2> acrossBasis(const Eigen::Vector3d& up);
+
 }  // namespace tslam::graph
