@@ -1,6 +1,5 @@
 tslam_add_module(estimation
   SOURCES
-    src/lie.cpp
     src/kinematics.cpp
     src/ekf.cpp
     src/visual_odometry.cpp

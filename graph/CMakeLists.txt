@@ -12,7 +12,7 @@ tslam_add_module(graph
     src/residuals.cpp
     src/robust_kernel.cpp
     src/sesync.cpp
-  DEPENDS Eigen3::Eigen nanoflann::nanoflann)
+  DEPENDS tslam::geometry Eigen3::Eigen nanoflann::nanoflann)
 
 # Optional: CHOLMOD (SuiteSparse) behind Eigen's CholmodSupport for the LM
 # step; without it the solver uses Eigen's SimplicialLDLT.

@@ -1,9 +1,16 @@
+# The geometry core (SE(3)/SO(3), rotations, angles): header-only, Eigen only,
+# below every module (registration and graph link it without linking hal).
+add_library(tslam_geometry INTERFACE)
+target_include_directories(tslam_geometry INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/geometry/include)
+target_link_libraries(tslam_geometry INTERFACE Eigen3::Eigen)
+add_library(tslam::geometry ALIAS tslam_geometry)
+
 tslam_add_module(hal
   SOURCES
     src/time.cpp
     src/device.cpp
     src/source.cpp
-  DEPENDS Eigen3::Eigen Threads::Threads)
+  DEPENDS tslam::geometry Eigen3::Eigen Threads::Threads)
 
 # Simulator and device byte codecs (sim/, codec/).
 target_sources(tslam_hal PRIVATE

@@ -18,4 +18,4 @@ tslam_add_module(registration
     src/registration_config.cpp
     src/se3.cpp
     src/synthetic.cpp
-  DEPENDS Eigen3::Eigen nanoflann::nanoflann)
+  DEPENDS tslam::geometry Eigen3::Eigen nanoflann::nanoflann)

@@ -1,4 +1,5 @@
 #include "tslam/estimation/ekf.hpp"
+#include "tslam/geometry/rotation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -79,7 +80,7 @@ UpdateResult kalmanUpdate(State& s, const Eigen::Matrix<double, M, 1>& residual,
   const MatrixNd I_KH = MatrixNd::Identity() - K * H;
   s.P = I_KH * s.P * I_KH.transpose() + K * noise * K.transpose();
   s.P = 0.5 * (s.P + s.P.transpose());
-  const Eigen::Isometry3d step = expSE3(dx.segment<6>(kP));  // the pose error is an SE(3) right perturbation
+  const Eigen::Isometry3d step = geometry::expSE3(dx.segment<6>(kP));  // the pose error is an SE(3) right perturbation
   s.p += s.R * step.translation();
   s.R = s.R * step.linear();
   s.v += dx.segment<3>(kV);
@@ -175,20 +176,6 @@ const char* toString(Outcome outcome) noexcept {
   return "?";
 }
 
-Eigen::Matrix3d rotationFromRpy(double roll, double pitch, double yaw) {
-  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
-}
-
-Eigen::Isometry3d poseFromXyzRpy(const std::vector<double>& v) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  if (v.size() != 6) return T;
-  T.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
-  T.linear() = rotationFromRpy(v[3], v[4], v[5]);
-  return T;
-}
-
 struct Ekf::Impl {
   EkfConfig config;
   Eigen::Matrix3d R_robot_imu;
@@ -207,8 +194,8 @@ struct Ekf::Impl {
 
   Impl(EkfConfig c, const Eigen::Isometry3d& T_odom_robot_start) : config(std::move(c)) {
     const auto& rpy = config.imu_rpy_robot_rad;
-    R_robot_imu = rpy.size() == 3 ? rotationFromRpy(rpy[0], rpy[1], rpy[2]) : Eigen::Matrix3d::Identity();
-    T_robot_camera = poseFromXyzRpy(config.camera_xyz_rpy_robot);
+    R_robot_imu = rpy.size() == 3 ? geometry::rotationFromRpy(rpy[0], rpy[1], rpy[2]) : Eigen::Matrix3d::Identity();
+    T_robot_camera = geometry::poseFromXyzRpy(config.camera_xyz_rpy_robot);
     for (int row = 0; row < 6; ++row)
       if (config.vo_fuse[static_cast<std::size_t>(row)]) vo_fused_rows.push_back(row);
     start.p = T_odom_robot_start.translation();
@@ -254,11 +241,11 @@ struct Ekf::Impl {
   void predictStep(State& s, double dt) const {
     Vector6d twist_step;
     twist_step << s.v * dt, s.w * dt;
-    const Eigen::Isometry3d step = expSE3(twist_step);
+    const Eigen::Isometry3d step = geometry::expSE3(twist_step);
     MatrixNd F = MatrixNd::Identity();
-    F.block<6, 6>(kP, kP) = adjointSE3(step.inverse());
+    F.block<6, 6>(kP, kP) = geometry::adjointSE3(step.inverse());
     F.block<3, 3>(kP, kV) = Eigen::Matrix3d::Identity() * dt;  // right Jacobian of a 5 ms step: identity
-    F.block<3, 3>(kTheta, kW) = rightJacobianSO3(s.w * dt) * dt;
+    F.block<3, 3>(kTheta, kW) = geometry::rightJacobianSO3(s.w * dt) * dt;
     s.p += s.R * step.translation();
     s.R = s.R * step.linear();
     MatrixNd Q = MatrixNd::Zero();
@@ -336,9 +323,9 @@ struct Ekf::Impl {
       return rejection(Outcome::skipped, "accelerating: |f| differs from g by " + std::to_string(excess) + " m/s^2");
     const Eigen::Vector3d g_robot = s.R.transpose() * Eigen::Vector3d(0, 0, config.gravity_m_s2);
     Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
-    H.block<3, 3>(0, kTheta) = skew(g_robot);
-    H.block<3, 3>(0, kV) = skew(s.w);
-    H.block<3, 3>(0, kW) = -skew(s.v);
+    H.block<3, 3>(0, kTheta) = geometry::skew(g_robot);
+    H.block<3, 3>(0, kV) = geometry::skew(s.w);
+    H.block<3, 3>(0, kW) = -geometry::skew(s.v);
     H.block<3, 3>(0, kBa).setIdentity();
     const Eigen::Vector3d residual = f_robot - (g_robot + s.w.cross(s.v) + s.dv_dt + s.ba);
     const double sigma2 = config.accel_noise_m_s2 * config.accel_noise_m_s2 +
@@ -363,8 +350,8 @@ struct Ekf::Impl {
     if (vo_fused_rows.empty()) return rejection(Outcome::skipped, "vo: no twist component fused (vo_fuse)");
     const double dt = hal::toSeconds(m.stamp - m.stamp_from);
     const Eigen::Isometry3d T_r1_r2 = T_robot_camera * m.T_from_to_camera * T_robot_camera.inverse();
-    const Matrix6d Ad = adjointSE3(T_robot_camera);
-    const Vector6d twist = logSE3(T_r1_r2) / dt;
+    const Matrix6d Ad = geometry::adjointSE3(T_robot_camera);
+    const Vector6d twist = geometry::logSE3(T_r1_r2) / dt;
     const Matrix6d noise = Ad * m.covariance * Ad.transpose() * (config.vo_covariance_scale / (dt * dt));
     Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
     H.block<3, 3>(0, kV).setIdentity();
@@ -391,12 +378,12 @@ struct Ekf::Impl {
   // correlation with the current state is not kept).
   UpdateResult updateOdometry(State& s, const OdometryIncrement& m, const State* at_start) const {
     const double dt = hal::toSeconds(m.stamp - m.stamp_from);
-    const Vector6d twist = logSE3(m.T_from_to_robot) / dt;
+    const Vector6d twist = geometry::logSE3(m.T_from_to_robot) / dt;
     UpdateResult r = updateTwist(s, twist, Matrix6d(m.covariance / (dt * dt)), config.odometry.gate_chi2);
     if (!r.ok() || at_start == nullptr) return r;
     const Eigen::Isometry3d T_start = poseTwistOf(*at_start).T_odom_robot, T_now = poseTwistOf(s).T_odom_robot;
     // Both the residual and the increment's covariance are right perturbations of the pose now.
-    const Vector6d residual = logSE3(T_now.inverse() * T_start * m.T_from_to_robot);
+    const Vector6d residual = geometry::logSE3(T_now.inverse() * T_start * m.T_from_to_robot);
     Eigen::Matrix<double, 6, kN> H = Eigen::Matrix<double, 6, kN>::Zero();
     H.block<6, 6>(0, kP).setIdentity();
     kalmanUpdate<6>(s, residual, H, m.covariance, 0.0);  // the twist's gate has judged this increment

@@ -78,7 +78,7 @@ double overSpinSpeedError(const KinematicsConfig& c, double slip_residual_m_s, c
   return 0.0;
 }
 
-Eigen::Matrix<double, 6, 6> velocityCovariance(const KinematicsConfig& c, const PlanarTwist& t, bool slipping,
+Matrix6d velocityCovariance(const KinematicsConfig& c, const PlanarTwist& t, bool slipping,
                                                double interval_s) {
   const double speed = std::hypot(t.vx, t.vy);
   double sigma_v = c.velocity_sigma_m_s + c.velocity_sigma_per_m_s * speed;
@@ -92,7 +92,7 @@ Eigen::Matrix<double, 6, 6> velocityCovariance(const KinematicsConfig& c, const 
     sigma_w += c.slip_sigma_gain * persistence * error.yaw_rate_rad_s;
   }
   const double sigma_vy = c.platform == Platform::mecanum ? sigma_v : c.constraint_sigma_m_s;
-  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+  Matrix6d cov = Matrix6d::Zero();
   cov.diagonal() << square(sigma_v), square(sigma_vy), square(c.constraint_sigma_m_s), square(c.tilt_rate_sigma_rad_s),
       square(c.tilt_rate_sigma_rad_s), square(sigma_w);
   return cov;

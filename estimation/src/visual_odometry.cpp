@@ -240,7 +240,7 @@ VoResult VisualOdometry::Impl::estimate(const FrameFeatures& prev, const FrameFe
     Eigen::Matrix<double, 2, 3> du_dp;
     du_dp << K.fx / p.z(), 0, -K.fx * p.x() / (p.z() * p.z()), 0, K.fy / p.z(), -K.fy * p.y() / (p.z() * p.z());
     Eigen::Matrix<double, 3, 6> dp_dxi;
-    dp_dxi << Eigen::Matrix3d::Identity(), -skew(p);
+    dp_dxi << Eigen::Matrix3d::Identity(), -geometry::skew(p);
     const Eigen::Matrix<double, 2, 6> J = du_dp * dp_dxi;
     information += J.transpose() * J;
     const cv::Point2f px(static_cast<float>(img_kept[i].x), static_cast<float>(img_kept[i].y));

@@ -1,3 +1,4 @@
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/graph/g2o_io.hpp"
 
 #include <charconv>
@@ -214,7 +215,7 @@ class Reader {
 void writePose(std::ostream& out, const Eigen::Isometry3d& T, Dimension d) {
   const Eigen::Vector3d& t = T.translation();
   if (d == Dimension::kSE2) {
-    out << t.x() << ' ' << t.y() << ' ' << std::atan2(T.linear()(1, 0), T.linear()(0, 0));
+    out << t.x() << ' ' << t.y() << ' ' << geometry::yawOf(T.linear());
     return;
   }
   const Eigen::Quaterniond q(T.linear());

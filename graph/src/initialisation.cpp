@@ -1,3 +1,4 @@
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/graph/initialisation.hpp"
 
 #include <Eigen/SVD>
@@ -43,7 +44,7 @@ Eigen::Isometry3d normalised(const Eigen::Isometry3d& T, Dimension dim) {
   out.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
   if (dim == Dimension::kSE2) {
     out.linear() =
-        Eigen::AngleAxisd(std::atan2(T.linear()(1, 0), T.linear()(0, 0)), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        geometry::rotationZ(geometry::yawOf(T.linear()));
     out.translation().z() = 0.0;
   }
   return out;

@@ -3,15 +3,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "tslam/geometry/rotation.hpp"
+
 namespace tslam::graph {
 
 namespace {
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
 
 Eigen::Matrix2d rot2(double theta) {
   const double c = std::cos(theta), s = std::sin(theta);
@@ -32,7 +28,7 @@ Eigen::Isometry3d fromSe3(const Se3Pose& p) {
 }
 
 Se2Pose toSe2(const Eigen::Isometry3d& T) {
-  return {T.translation().head<2>(), std::atan2(T.linear()(1, 0), T.linear()(0, 0))};
+  return {T.translation().head<2>(), geometry::yawOf(T.linear())};
 }
 
 Eigen::Isometry3d fromSe2(const Se2Pose& p) {
@@ -42,37 +38,17 @@ Eigen::Isometry3d fromSe2(const Se2Pose& p) {
   return T;
 }
 
-double wrapAngle(double a) {
-  a = std::remainder(a, 2.0 * std::numbers::pi);
-  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
-}
-
-Eigen::Matrix3d expSo3(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  if (angle < 1e-10) return Eigen::Matrix3d::Identity() + skew(w);
-  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
-}
-
-Eigen::Matrix3d leftJacobianSo3(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  const Eigen::Matrix3d W = skew(w);
-  if (angle < 1e-5) return Eigen::Matrix3d::Identity() + 0.5 * W + W * W / 6.0;
-  const double a2 = angle * angle;
-  return Eigen::Matrix3d::Identity() + (1.0 - std::cos(angle)) / a2 * W +
-         (angle - std::sin(angle)) / (a2 * angle) * W * W;
-}
-
 // T Exp(xi): translation R V(dw) dt, so a constant twist moves a pose along a
 // screw (a rigid rotation about a fixed axis is a straight line in delta).
 Se3Pose retract(const Se3Pose& p, const Vector6d& delta) {
   Se3Pose out;
-  out.t = p.t + p.R * (leftJacobianSo3(delta.tail<3>()) * delta.head<3>());
-  out.R = p.R * expSo3(delta.tail<3>());
+  out.t = p.t + p.R * (geometry::leftJacobianSO3(delta.tail<3>()) * delta.head<3>());
+  out.R = p.R * geometry::expSO3(delta.tail<3>());
   return out;
 }
 
 Se2Pose retract(const Se2Pose& p, const Eigen::Vector3d& delta) {
-  return {p.t + rot2(p.theta) * delta.head<2>(), wrapAngle(p.theta + delta.z())};
+  return {p.t + rot2(p.theta) * delta.head<2>(), geometry::wrapAngle(p.theta + delta.z())};
 }
 
 // Derivation: with A = Ti^-1 Tj, E = Z^-1 A. Perturbing j: t_E gains R_E dt,
@@ -89,7 +65,7 @@ Vector6d se3Error(const Se3Pose& Ti, const Se3Pose& Tj, const Se3Pose& Z, Matrix
   e.tail<3>() = q_e.vec();
   if (J_i || J_j) {
     const Eigen::Matrix3d wI = q_e.w() * Eigen::Matrix3d::Identity();
-    const Eigen::Matrix3d qx = skew(q_e.vec());
+    const Eigen::Matrix3d qx = geometry::skew(q_e.vec());
     if (J_j) {
       J_j->setZero();
       J_j->topLeftCorner<3, 3>() = R_e;
@@ -98,7 +74,7 @@ Vector6d se3Error(const Se3Pose& Ti, const Se3Pose& Tj, const Se3Pose& Z, Matrix
     if (J_i) {
       J_i->setZero();
       J_i->topLeftCorner<3, 3>() = -Z.R.transpose();
-      J_i->topRightCorner<3, 3>() = Z.R.transpose() * skew(t_a);
+      J_i->topRightCorner<3, 3>() = Z.R.transpose() * geometry::skew(t_a);
       J_i->bottomRightCorner<3, 3>() = -0.5 * (wI - qx) * Z.R.transpose();
     }
   }
@@ -112,7 +88,7 @@ Eigen::Vector3d se2Error(const Se2Pose& Ti, const Se2Pose& Tj, const Se2Pose& Z,
   const Eigen::Vector2d t_a = Ri.transpose() * (Tj.t - Ti.t);
   Eigen::Vector3d e;
   e.head<2>() = RzT * (t_a - Z.t);
-  e.z() = wrapAngle(Tj.theta - Ti.theta - Z.theta);
+  e.z() = geometry::wrapAngle(Tj.theta - Ti.theta - Z.theta);
   if (J_j) {
     J_j->setZero();
     J_j->topLeftCorner<2, 2>() = RzT * rot2(Tj.theta - Ti.theta);

@@ -8,6 +8,8 @@
 // rotation part, d = R p + t - q.
 #include "tslam/registration/icp.hpp"
 
+#include "tslam/geometry/lie.hpp"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -58,12 +60,6 @@ double kernelWeight(const IcpConfig& c, double residual) {
     case RobustKernel::None: break;
   }
   return 1.0;
-}
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
 }
 
 class Linearisation {
@@ -160,7 +156,7 @@ class Linearisation {
     const Eigen::Vector3d r = p_target - q;
     const double w = kernelWeight(c_, r.norm());
     Eigen::Matrix<double, 3, 6> J;
-    J << T.linear(), -T.linear() * skew(p);
+    J << T.linear(), -T.linear() * geometry::skew(p);
     acc.H.noalias() += w * J.transpose() * J;
     acc.g.noalias() += w * J.transpose() * r;
     acc.weighted_error += w * r.squaredNorm();
@@ -213,7 +209,7 @@ Vector6d solveStep(const Accumulator& acc, const Conditioning& c, double data_we
   Vector6d b = -keep * (data_weight * (S * acc.g));
   if (prior) {
     const Matrix6d prior_info = S * prior->information * S;
-    const Vector6d prior_error = c.scale.cwiseInverse().asDiagonal() * logSE3(prior->T_target_source.inverse() * T);
+    const Vector6d prior_error = c.scale.cwiseInverse().asDiagonal() * geometry::logSE3(prior->T_target_source.inverse() * T);
     A += prior_info;
     b -= prior_info * prior_error;
   } else {
@@ -292,7 +288,7 @@ RegistrationResult IcpRegistration::align(const PreparedCloud& source, const Pre
       result.failure = "singular normal equations at iteration " + std::to_string(iteration);
       break;
     }
-    T = T * expSE3(delta);
+    T = T * geometry::expSE3(delta);
     result.iterations = iteration + 1;
     result.converged =
         delta.head<3>().norm() < config_.translation_epsilon_m && delta.tail<3>().norm() < config_.rotation_epsilon_rad;

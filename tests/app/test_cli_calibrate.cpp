@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "test_support.hpp"
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/app/config.hpp"
 #include "tslam/app/evaluation.hpp"
 #include "tslam/app/pipeline.hpp"
@@ -27,7 +28,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, double yaw) {
-  return tslam::estimation::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
+  return tslam::geometry::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
 }
 
 // The LIDAR mounting to recover (the default configuration says 0.25, 0, 0.75, yaw -90).

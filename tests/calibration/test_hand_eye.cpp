@@ -7,10 +7,11 @@
 #include <random>
 #include <vector>
 
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/estimation/calibration/hand_eye.hpp"
 #include "tslam/estimation/calibration/motion_pairs.hpp"
 #include "tslam/estimation/ekf.hpp"
-#include "tslam/estimation/lie.hpp"
+#include "tslam/geometry/lie.hpp"
 
 using namespace tslam;
 using namespace tslam::estimation::calibration;
@@ -21,7 +22,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, double yaw) {
-  return tslam::estimation::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
+  return tslam::geometry::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
 }
 
 // The simulator's LIDAR mounting, slightly tilted so no angle is trivially 0.
@@ -76,10 +77,10 @@ double rotationErrorDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) 
 }
 
 // The error of `estimate` in the result's perturbation (t += rho, R = Exp(phi) R).
-estimation::Vector6d perturbationError(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth) {
-  estimation::Vector6d e;
+tslam::geometry::Vector6d perturbationError(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth) {
+  tslam::geometry::Vector6d e;
   e.head<3>() = estimate.translation() - truth.translation();
-  e.tail<3>() = estimation::logSO3(estimate.linear() * truth.linear().transpose());
+  e.tail<3>() = tslam::geometry::logSO3(estimate.linear() * truth.linear().transpose());
   return e;
 }
 
@@ -93,8 +94,8 @@ TEST_CASE("hand-eye recovers the extrinsic from varied 3D motion") {
   CHECK_FALSE(r.single_rotation_axis);
   CHECK(r.rejected.empty());
   CHECK(r.residuals.size() == 200);
-  const estimation::Vector6d error = perturbationError(r.T_robot_sensor, trueExtrinsic());
-  const estimation::Vector6d sd = r.covariance.diagonal().cwiseSqrt();
+  const tslam::geometry::Vector6d error = perturbationError(r.T_robot_sensor, trueExtrinsic());
+  const tslam::geometry::Vector6d sd = r.covariance.diagonal().cwiseSqrt();
   INFO("error " << error.transpose() << "\nsd " << sd.transpose());
   for (int k = 0; k < 6; ++k) CHECK(std::abs(error[k]) < 3.5 * sd[k]);
   CHECK(translationError(r.T_robot_sensor, trueExtrinsic()) < 0.002);
@@ -114,7 +115,7 @@ TEST_CASE("hand-eye covariance matches the actual errors over many trials") {
   for (int trial = 0; trial < trials; ++trial) {
     const auto pairs = syntheticPairs(60, false, 100 + static_cast<unsigned>(trial), noise);
     const HandEyeResult r = calibrateHandEye(pairs, configuredExtrinsic(), configFor(noise));
-    const estimation::Vector6d e = perturbationError(r.T_robot_sensor, trueExtrinsic());
+    const tslam::geometry::Vector6d e = perturbationError(r.T_robot_sensor, trueExtrinsic());
     nees += e.dot(r.covariance.ldlt().solve(e));
   }
   nees /= trials;
@@ -198,7 +199,7 @@ TEST_CASE("driving straight without turning cannot give the rotation") {
 }
 
 TEST_CASE("directions are described in robot-frame words") {
-  estimation::Vector6d d = estimation::Vector6d::Zero();
+  tslam::geometry::Vector6d d = tslam::geometry::Vector6d::Zero();
   d[2] = -1.0;
   CHECK(describeDirection(d) == "translation along robot z (vertical offset)");
   d.setZero();
@@ -232,7 +233,7 @@ TEST_CASE("pose noise is zero-mean with the given per-axis sigma") {
     const Eigen::Isometry3d T = withPoseNoise(Eigen::Isometry3d::Identity(), 0.003, 0.05, rng);
     sum_x += T.translation().x();
     sum_x2 += T.translation().x() * T.translation().x();
-    const double yaw = estimation::logSO3(T.linear()).z() / kDeg;
+    const double yaw = tslam::geometry::logSO3(T.linear()).z() / kDeg;
     sum_yaw2 += yaw * yaw;
   }
   CHECK(std::abs(sum_x / n) < 3 * 0.003 / std::sqrt(n));

@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/estimation/calibration/synthetic_tracker.hpp"
 #include "tslam/estimation/calibration/tracker_model.hpp"
 #include "tslam/estimation/ekf.hpp"
@@ -20,7 +21,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kTrackerNoise = 5e-5;  // 50 um per coordinate, a laser tracker at a few metres
 
 Eigen::Isometry3d pose(double x, double y, double z, double roll, double pitch, double yaw) {
-  return tslam::estimation::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
+  return tslam::geometry::poseFromXyzRpy({x, y, z, roll, pitch, yaw});
 }
 
 // The synthetic survey, with poses slightly tilted so no angle is trivially 0.

@@ -5,6 +5,7 @@
 #include <random>
 #include <vector>
 
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/estimation/ekf.hpp"
 #include "tslam/estimation/odometry.hpp"
 
@@ -18,12 +19,12 @@ struct Truth {
   Eigen::Isometry3d T_odom_start = Eigen::Isometry3d::Identity();
   Vector6d twist;  // body (v, w), constant
   Eigen::Vector3d gyro_bias{0.004, -0.003, 0.002};
-  Eigen::Isometry3d T_odom_robot(double t) const { return T_odom_start * expSE3(twist * t); }
+  Eigen::Isometry3d T_odom_robot(double t) const { return T_odom_start * geometry::expSE3(twist * t); }
 };
 
 Truth circleTruth() {
   Truth truth;
-  truth.T_odom_start.linear() = rotationFromRpy(0.03, -0.02, 0.0);  // the filter starts believing 0, 0
+  truth.T_odom_start.linear() = geometry::rotationFromRpy(0.03, -0.02, 0.0);  // the filter starts believing 0, 0
   truth.twist << 1.0, 0.0, 0.0, 0.0, 0.0, 0.1;
   return truth;
 }
@@ -75,7 +76,7 @@ void feed(Ekf& ekf, const Stream& s, double wheel_delay_s = 0.0) {
 }
 
 Vector6d poseError(const PoseEstimate& estimate, const Eigen::Isometry3d& T_true) {
-  return logSE3(T_true.inverse() * estimate.T_odom_robot);  // in the robot frame, as the covariance
+  return geometry::logSE3(T_true.inverse() * estimate.T_odom_robot);  // in the robot frame, as the covariance
 }
 
 double nees(const PoseEstimate& estimate, const Eigen::Isometry3d& T_true) {
@@ -314,9 +315,9 @@ std::vector<VoIncrement> biasedVo(const Truth& truth, const EkfConfig& config, c
                                   std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
-  const Eigen::Isometry3d T_robot_camera = poseFromXyzRpy(config.camera_xyz_rpy_robot);
+  const Eigen::Isometry3d T_robot_camera = geometry::poseFromXyzRpy(config.camera_xyz_rpy_robot);
   const Vector6d sigma_robot(0.001, 0.001, 0.001, 2e-4, 2e-4, 2e-4);  // per 0.1 s increment
-  const Matrix6d Ad_camera_robot = adjointSE3(T_robot_camera.inverse());
+  const Matrix6d Ad_camera_robot = geometry::adjointSE3(T_robot_camera.inverse());
   const Matrix6d covariance_camera =
       Ad_camera_robot * Matrix6d(sigma_robot.cwiseAbs2().asDiagonal()) * Ad_camera_robot.transpose();
   const double dt = 0.1, forward_m_s = truth.twist.x();
@@ -324,7 +325,7 @@ std::vector<VoIncrement> biasedVo(const Truth& truth, const EkfConfig& config, c
   for (int i = 1; i * dt <= t_end + 1e-9; ++i) {
     Vector6d noise;
     for (int k = 0; k < 6; ++k) noise(k) = n(rng) * sigma_robot(k);
-    const Eigen::Isometry3d T_r1_r2 = expSE3((truth.twist + bias_per_m * forward_m_s) * dt) * expSE3(noise);
+    const Eigen::Isometry3d T_r1_r2 = geometry::expSE3((truth.twist + bias_per_m * forward_m_s) * dt) * geometry::expSE3(noise);
     VoIncrement vo;
     vo.stamp_from = hal::timeFromSeconds((i - 1) * dt + 0.001);
     vo.stamp = hal::timeFromSeconds(i * dt + 0.001);
@@ -416,7 +417,7 @@ TEST_CASE("EKF fuses only the VO twist components vo_fuse selects") {
   auto yawGap = [&] {
     const Eigen::Isometry3d unbiased = finalPoseWithVoYawBias(config, 0.0).T_odom_robot;
     const Eigen::Isometry3d biased = finalPoseWithVoYawBias(config, bias_rad_m).T_odom_robot;
-    return std::abs(logSO3(unbiased.linear().transpose() * biased.linear()).z());
+    return std::abs(geometry::logSO3(unbiased.linear().transpose() * biased.linear()).z());
   };
   const double fused = yawGap();
   config.vo_fuse = {true, true, true, true, true, false};

@@ -28,7 +28,7 @@ const Eigen::Isometry3d kT_log_start = planarPose(5.0, -2.0, 1.0);
 Eigen::Isometry3d truthAt(double t) {
   Vector6d twist;
   twist << 0.5, 0.0, 0.0, 0.0, 0.0, 0.2;
-  return expSE3(twist * t);
+  return geometry::expSE3(twist * t);
 }
 
 hal::OdometryPose odometryAt(double t, std::mt19937& rng) {

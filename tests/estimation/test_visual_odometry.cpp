@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/estimation/visual_odometry.hpp"
 #include "tslam/hal/sim/simulator.hpp"
 
@@ -90,7 +91,7 @@ hal::RgbdFrame render(const Eigen::Isometry3d& T_world_camera, double t_s, bool 
 Eigen::Isometry3d motion(double x, double y, double z, double roll, double pitch, double yaw) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() = Eigen::Vector3d(x, y, z);
-  T.linear() = rotationFromRpy(roll, pitch, yaw);
+  T.linear() = geometry::rotationFromRpy(roll, pitch, yaw);
   return T;
 }
 
@@ -113,7 +114,7 @@ TEST_CASE("VO recovers known camera motions within a few millimetres and a tenth
     CHECK(r.inliers >= VoConfig{}.min_inliers);
     CHECK(r.increment->stamp_from == hal::timeFromSeconds(0.0));
     CHECK(r.increment->stamp == hal::timeFromSeconds(0.1));
-    const Vector6d error = logSE3(T_c1_c2.inverse() * r.increment->T_from_to_camera);
+    const Vector6d error = geometry::logSE3(T_c1_c2.inverse() * r.increment->T_from_to_camera);
     INFO("translation error " << error.head<3>().norm() << " m, rotation error " << error.tail<3>().norm() / kDeg
                               << " deg, inliers " << r.inliers);
     CHECK(error.head<3>().norm() < 0.005);
@@ -162,7 +163,7 @@ TEST_CASE("VO on the simulator's RGB-D frames: millimetres per frame and an hone
     REQUIRE(r.increment);
     const Eigen::Isometry3d T_c1_c2 =
         (sim.T_world_robot(a) * sim.T_robot_camera()).inverse() * sim.T_world_robot(b) * sim.T_robot_camera();
-    const Vector6d error = logSE3(T_c1_c2.inverse() * r.increment->T_from_to_camera);
+    const Vector6d error = geometry::logSE3(T_c1_c2.inverse() * r.increment->T_from_to_camera);
     translation_mm.push_back(1e3 * error.head<3>().norm());
     rotation_deg.push_back(error.tail<3>().norm() / kDeg);
     nees_sum += error.dot(r.increment->covariance.ldlt().solve(error));

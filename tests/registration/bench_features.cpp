@@ -319,7 +319,7 @@ void tunnelStudy(int pairs, int scans, double drift_m) {
     const auto e = reg::poseError(T, T_truth);
     const double k = (T.translation() - T_truth.translation()).x() / period;  // target x: along the tunnel
     const Eigen::Isometry3d T_guess =
-        T_truth * reg::expSE3((reg::Vector6d() << sigma_m * normal(rng), sigma_m * normal(rng), sigma_m * normal(rng),
+        T_truth * tslam::geometry::expSE3((reg::Vector6d() << sigma_m * normal(rng), sigma_m * normal(rng), sigma_m * normal(rng),
                                sigma_rad * normal(rng), sigma_rad * normal(rng), sigma_rad * normal(rng))
                                   .finished());
     // The pipeline's ambiguity check: ICP from the guess itself fitting as

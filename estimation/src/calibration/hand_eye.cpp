@@ -8,13 +8,14 @@
 #include <numbers>
 #include <sstream>
 
-#include "tslam/estimation/lie.hpp"
+#include "tslam/geometry/rotation.hpp"
+#include "tslam/geometry/lie.hpp"
 
 namespace tslam::estimation::calibration {
 
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+using geometry::kDegToRad;
 // Rotation axes whose second singular value is below this fraction of the
 // first all lie along one axis: planar driving (or turning about one axis).
 constexpr double kSingleAxisRatio = 0.1;
@@ -31,7 +32,7 @@ struct Extrinsic {
 };
 
 Extrinsic perturbed(const Extrinsic& M, const Vector6d& delta) {
-  return {expSO3(delta.tail<3>()) * M.R, M.t + delta.head<3>()};
+  return {geometry::expSO3(delta.tail<3>()) * M.R, M.t + delta.head<3>()};
 }
 
 double rotationAngle(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
@@ -43,7 +44,7 @@ Vector6d residual(const MotionPair& pair, const Extrinsic& M) {
   const Eigen::Isometry3d E = pair.T_robot0_robot1.inverse() * (T_M * pair.T_sensor0_sensor1 * T_M.inverse());
   Vector6d r;
   r.head<3>() = E.translation();
-  r.tail<3>() = logSO3(E.linear());
+  r.tail<3>() = geometry::logSO3(E.linear());
   return r;
 }
 
@@ -181,9 +182,9 @@ RotationInit closedFormRotation(const std::vector<MotionPair>& pairs, const std:
   Eigen::Matrix3d B = Eigen::Matrix3d::Zero();
   std::size_t rotating = 0;
   for (std::size_t i : used) {
-    const Eigen::Vector3d a = logSO3(pairs[i].T_robot0_robot1.linear());
+    const Eigen::Vector3d a = geometry::logSO3(pairs[i].T_robot0_robot1.linear());
     if (a.norm() < c.axis_min_rotation_deg * kDegToRad) continue;
-    const Eigen::Vector3d b = logSO3(pairs[i].T_sensor0_sensor1.linear());
+    const Eigen::Vector3d b = geometry::logSO3(pairs[i].T_sensor0_sensor1.linear());
     B += b * a.transpose();
     ++rotating;
   }

@@ -1,4 +1,5 @@
 #include "tslam/estimation/calibration/tracker_model.hpp"
+#include "tslam/geometry/rotation.hpp"
 
 #include <Eigen/SVD>
 #include <algorithm>
@@ -11,7 +12,7 @@ namespace tslam::estimation::calibration {
 
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+using geometry::kDegToRad;
 constexpr std::size_t kMinPlanePoints = 4;
 constexpr std::size_t kMinCirclePoints = 5;
 const char* const kFeatures[] = {"plane", "circle", "x_mark", "z_mark"};

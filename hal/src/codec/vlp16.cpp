@@ -1,4 +1,5 @@
 #include "tslam/hal/codec/vlp16.hpp"
+#include "tslam/geometry/rotation.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -23,7 +24,7 @@ std::uint16_t getU16(std::span<const std::uint8_t> b, std::size_t at) {
   return static_cast<std::uint16_t>(b[at] | (b[at + 1] << 8));
 }
 
-double degToRad(double deg) { return deg * std::numbers::pi / 180.0; }
+using geometry::degToRad;
 
 // Azimuth advance (degrees) from block b to the next, unwrapped; the last
 // block reuses the previous advance.

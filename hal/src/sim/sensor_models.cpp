@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "tslam/geometry/rotation.hpp"
 #include "random.hpp"
 #include "tslam/hal/codec/vlp16.hpp"
 
@@ -13,7 +14,7 @@ namespace vlp = tslam::hal::codec::vlp16;
 
 namespace {
 
-double degToRad(double d) { return d * std::numbers::pi / 180.0; }
+using geometry::degToRad;
 
 // Value noise in [0, 1] on a lattice of `cell` metres, per surface.
 double lattice(std::uint64_t seed, std::uint32_t surface, double u, double v, double cell) {

@@ -1,3 +1,4 @@
+#include "tslam/geometry/rotation.hpp"
 #include "tslam/hal/sim/simulator.hpp"
 
 #include <algorithm>
@@ -118,7 +119,7 @@ class EncoderStream final : public QueuedStream {
       const Eigen::Isometry3d step = previous_pose_.inverse() * pose;
       previous_pose_ = pose;
       const double dx = step.translation().x(), dy = step.translation().y();
-      const double dyaw = std::atan2(step.linear()(1, 0), step.linear()(0, 0));
+      const double dyaw = geometry::yawOf(step.linear());
       std::array<double, 4> roll{};
       if (wheels_ == 2) {
         roll = {dx - 0.5 * p.track_width_m * dyaw, dx + 0.5 * p.track_width_m * dyaw, 0, 0};

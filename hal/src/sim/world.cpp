@@ -4,6 +4,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "tslam/geometry/rotation.hpp"
 #include "random.hpp"
 #include "world_impl.hpp"
 
@@ -13,7 +14,7 @@ void buildWorld(const SimConfig& config, World::Impl& w);
 
 namespace {
 
-double degToRad(double deg) { return deg * std::numbers::pi / 180.0; }
+using geometry::degToRad;
 
 // Where a misplaced monitor is listed: the same lateral place and height in
 // the reference frame, at a chainage shifted by +-[min, max] metres.
@@ -91,10 +92,8 @@ Eigen::Isometry3d toIsometry(const MountConfig& mount) {
   if (mount.rpy_deg.size() != 3) throw std::invalid_argument("mount rpy_deg needs 3 values");
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() = Eigen::Vector3d(mount.xyz_m[0], mount.xyz_m[1], mount.xyz_m[2]);
-  T.linear() = (Eigen::AngleAxisd(degToRad(mount.rpy_deg[2]), Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(degToRad(mount.rpy_deg[1]), Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(degToRad(mount.rpy_deg[0]), Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
+  T.linear() =
+      geometry::rotationFromRpy(degToRad(mount.rpy_deg[0]), degToRad(mount.rpy_deg[1]), degToRad(mount.rpy_deg[2]));
   return T;
 }
 

@@ -57,7 +57,7 @@
 #include <vector>
 
 #include "tslam/estimation/kinematics.hpp"
-#include "tslam/estimation/lie.hpp"
+#include "tslam/geometry/lie.hpp"
 #include "tslam/hal/messages.hpp"
 #include "tslam/hal/time.hpp"
 
@@ -256,9 +256,5 @@ class Ekf {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// Roll/pitch/yaw (R = Rz Ry Rx) helpers used for config vectors.
-Eigen::Matrix3d rotationFromRpy(double roll, double pitch, double yaw);
-Eigen::Isometry3d poseFromXyzRpy(const std::vector<double>& xyz_rpy);
 
 }  // namespace tslam::estimation

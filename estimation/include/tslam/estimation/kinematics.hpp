@@ -17,9 +17,14 @@
 #include <optional>
 #include <string>
 
+#include "tslam/geometry/lie.hpp"
 #include "tslam/hal/messages.hpp"
 
 namespace tslam::estimation {
+
+// The geometry core's 6-vector types, the only ones the estimation module uses.
+using geometry::Matrix6d;
+using geometry::Vector6d;
 
 enum class Platform { mecanum, differential };
 
@@ -71,7 +76,7 @@ struct WheelVelocity {
   double yaw_rate_rad_s = 0.0;                        // about the robot's z axis
   // Covariance of (vx, vy, vz, wx, wy, wz): the wheels also say the robot
   // neither lifts off (vz = 0) nor rolls or pitches fast (wx = wy = 0).
-  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+  Matrix6d covariance = Matrix6d::Identity();
   double slip_residual_m_s = 0.0;  // 0 when the wheels agree (or cannot disagree)
   bool slipping = false;           // residual above the configured threshold
 };

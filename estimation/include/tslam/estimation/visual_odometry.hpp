@@ -15,7 +15,7 @@
 #include <string>
 
 #include "tslam/estimation/ekf.hpp"
-#include "tslam/estimation/lie.hpp"
+#include "tslam/geometry/lie.hpp"
 #include "tslam/hal/messages.hpp"
 
 namespace tslam::estimation {

@@ -13,13 +13,14 @@
 #include <unordered_map>
 #include <vector>
 
+#include "tslam/geometry/lie.hpp"
 #include "tslam/graph/robust_kernel.hpp"
 
 namespace tslam::graph {
 
 using VertexId = std::int64_t;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Vector6d = Eigen::Matrix<double, 6, 1>;
+using geometry::Matrix6d;
+using geometry::Vector6d;
 
 // kSE2 graphs keep their poses as Isometry3d with z = 0 and a pure yaw
 // rotation; their information matrices are 3x3 over (x, y, theta), stored in

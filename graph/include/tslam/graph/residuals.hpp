@@ -11,10 +11,12 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "tslam/geometry/lie.hpp"
+
 namespace tslam::graph {
 
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Vector6d = Eigen::Matrix<double, 6, 1>;
+using geometry::Matrix6d;
+using geometry::Vector6d;
 
 struct Se3Pose {  // the solver's working form of an SE(3) pose
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
@@ -29,14 +31,6 @@ Se3Pose toSe3(const Eigen::Isometry3d& T);
 Eigen::Isometry3d fromSe3(const Se3Pose& p);
 Se2Pose toSe2(const Eigen::Isometry3d& T);  // yaw and (x, y) of T
 Eigen::Isometry3d fromSe2(const Se2Pose& p);
-
-// Angle wrapped to (-pi, pi].
-double wrapAngle(double a);
-// Exp of so(3), exact for small angles too.
-Eigen::Matrix3d expSo3(const Eigen::Vector3d& w);
-
-// V(w) of SO(3) (its left Jacobian): Exp_SE3(dt, w) has translation V(w) dt.
-Eigen::Matrix3d leftJacobianSo3(const Eigen::Vector3d& w);
 
 // Right retraction of the solver: x [+] delta. SE(3): T Exp(delta), the
 // group exponential (same Jacobians at delta = 0 as t + R dt). The flat

@@ -12,12 +12,13 @@
 #include <string>
 #include <vector>
 
+#include "tslam/geometry/lie.hpp"
 #include "tslam/registration/prepared_cloud.hpp"
 
 namespace tslam::registration {
 
-using Vector6d = Eigen::Matrix<double, 6, 1>;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using geometry::Matrix6d;
+using geometry::Vector6d;
 
 // An independent estimate of T_target_source (the EKF increment) with its
 // information matrix (inverse covariance, tangent convention above, around

@@ -1,19 +1,13 @@
 #pragma once
-// SE(3) exponential and logarithm in the tangent convention of
-// registration.hpp ([tx ty tz rx ry rz], right perturbation), and the error
-// measures used to compare an estimate with a reference.
-#include <Eigen/Core>
+// The error measures used to compare an estimate with a reference (the SE(3)
+// exponential and logarithm are in tslam/geometry/lie.hpp).
 #include <Eigen/Geometry>
+
+#include "tslam/geometry/lie.hpp"
 
 namespace tslam::registration {
 
-using Vector6d = Eigen::Matrix<double, 6, 1>;
-
-// Exp: tangent -> transform (rotation by the SO(3) exponential of [rx ry rz],
-// translation through the left Jacobian).
-Eigen::Isometry3d expSE3(const Vector6d& xi);
-// Log, the inverse of expSE3.
-Vector6d logSE3(const Eigen::Isometry3d& T);
+using geometry::Vector6d;
 
 struct PoseError {
   double translation_m = 0.0;

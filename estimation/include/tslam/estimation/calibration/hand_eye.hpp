@@ -19,12 +19,13 @@
 #include <string>
 #include <vector>
 
+#include "tslam/geometry/lie.hpp"
 #include "tslam/hal/time.hpp"
 
 namespace tslam::estimation::calibration {
 
-using Vector6d = Eigen::Matrix<double, 6, 1>;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using geometry::Matrix6d;
+using geometry::Vector6d;
 
 // Calibration cannot proceed (too few usable pairs, no rotation, a
 // degenerate point set); the message says what is missing.

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "tslam/estimation/calibration/hand_eye.hpp"
-#include "tslam/estimation/lie.hpp"
+#include "tslam/geometry/lie.hpp"
 
 namespace tslam::estimation::calibration {
 
@@ -63,7 +63,7 @@ inline Eigen::Isometry3d withPoseNoise(const Eigen::Isometry3d& T, double sigma_
   Vector6d xi;
   for (int k = 0; k < 3; ++k) xi[k] = sigma_m * g(rng);
   for (int k = 3; k < 6; ++k) xi[k] = sigma_deg * std::numbers::pi / 180.0 * g(rng);
-  return T * expSE3(xi);
+  return T * geometry::expSE3(xi);
 }
 
 }  // namespace tslam::estimation::calibration

@@ -1,0 +1,10 @@
+tslam_add_module(survey
+  SOURCES
+    src/survey.cpp
+    src/carmen_survey.cpp
+    src/field_log.cpp
+    src/resume.cpp
+    src/scan_poses.cpp
+    src/sim_files.cpp
+  DEPENDS tslam::config tslam::pipeline tslam::evaluation tslam::hal
+  PRIVATE_DEPENDS tslam::export nlohmann_json::nlohmann_json)
