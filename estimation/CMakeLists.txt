@@ -2,6 +2,7 @@ tslam_add_module(estimation
   SOURCES
     src/kinematics.cpp
     src/ekf.cpp
+    src/ekf_models.cpp
     src/visual_odometry.cpp
     src/odometry.cpp
     src/odometry_pose.cpp

@@ -13,7 +13,10 @@ add_executable(tunnelslam
   cmd_bench.cpp
   cmd_bench_estimation.cpp
   cmd_bench_monitors.cpp
+  vo_record.cpp
+  bench_estimation_report.cpp
   cmd_calibrate.cpp
+  cmd_bench_calibration.cpp
   cmd_config.cpp
   cmd_sim.cpp
   cmd_export.cpp

@@ -22,6 +22,8 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "bench_estimation.hpp"
+#include "vo_record.hpp"
 #include "tslam/geometry/rotation.hpp"
 #include "tslam/app/config.hpp"
 #include "tslam/estimation/odometry.hpp"
@@ -32,32 +34,13 @@ namespace tslam::app::cli {
 namespace {
 
 namespace est = tslam::estimation;
+using namespace bench_estimation;  // Drift, Combination, Checkpoints, the report
 using Clock = std::chrono::steady_clock;
 
 using geometry::kRadToDeg;
 constexpr double kDof = 6.0;  // pose NEES dimension
 // Per-sample 95 % two-sided chi-square(6) interval.
 constexpr double kChi2Low = 1.237, kChi2High = 14.449;
-
-struct Drift {
-  bool reached = false;
-  double final_position_m = 0, max_position_m = 0, final_heading_deg = 0, max_heading_deg = 0;
-};
-
-struct Combination {
-  std::string name;
-  est::Odometry odometry;
-  std::vector<Drift> drift;  // one per checkpoint
-  double max_position_m = 0, max_heading_deg = 0;
-  double nees_sum = 0;
-  std::size_t nees_samples = 0, nees_inside = 0, nees_above = 0;
-  // NEES of the position and of the rotation alone (chi-square(3): mean 3).
-  double nees_position_sum = 0, nees_rotation_sum = 0;
-  double odometry_busy_s = 0;  // encoder + IMU processing
-  double vo_busy_s = 0;        // camera processing (VO and its update)
-  std::size_t imu_samples = 0, vo_frames = 0, vo_estimates = 0;
-  double driven_m = 0, simulated_s = 0, wall_s = 0;  // of its pass
-};
 
 double headingDeg(const Eigen::Matrix3d& R) { return geometry::radToDeg(geometry::yawOf(R)); }
 
@@ -106,8 +89,8 @@ Combination makeCombination(std::string name, const est::EstimationConfig& c, bo
 }
 
 // The error as the filter's covariance defines it: T_est = T_true Exp(e), e = (rho, phi).
-tslam::geometry::Vector6d poseError(const est::PoseEstimate& pose, const Eigen::Isometry3d& T_world_robot) {
-  return tslam::geometry::logSE3(T_world_robot.inverse() * pose.T_odom_robot);
+geometry::Vector6d poseError(const est::PoseEstimate& pose, const Eigen::Isometry3d& T_world_robot) {
+  return geometry::logSE3(T_world_robot.inverse() * pose.T_odom_robot);
 }
 
 void evaluate(Combination& k, const Eigen::Isometry3d& T_world_robot, bool nees) {
@@ -119,7 +102,7 @@ void evaluate(Combination& k, const Eigen::Isometry3d& T_world_robot, bool nees)
   k.max_position_m = std::max(k.max_position_m, position);
   k.max_heading_deg = std::max(k.max_heading_deg, heading);
   if (!nees) return;
-  const tslam::geometry::Vector6d e = poseError(*pose, T_world_robot);
+  const geometry::Vector6d e = poseError(*pose, T_world_robot);
   const double value = e.dot(pose->covariance.ldlt().solve(e));
   const Eigen::Vector3d rho = e.head<3>(), phi = e.tail<3>();
   const double position_value = rho.dot(pose->covariance.topLeftCorner<3, 3>().ldlt().solve(rho));
@@ -141,7 +124,7 @@ class TrueGyroBias {
   void add(const hal::ImuSample& imu, const Eigen::Isometry3d& T_world_robot) {
     if (previous_) {
       const double dt = hal::toSeconds(imu.stamp - previous_->first);
-      const Eigen::Vector3d w_true = tslam::geometry::logSO3(previous_->second.linear().transpose() * T_world_robot.linear()) / dt;
+      const Eigen::Vector3d w_true = geometry::logSO3(previous_->second.linear().transpose() * T_world_robot.linear()) / dt;
       window_.push_back(R_robot_imu_ * imu.angular_velocity_rad_s - w_true);
       sum_ += window_.back();
       if (window_.size() > kWindow) {
@@ -172,10 +155,10 @@ void traceRow(std::ostream& out, const Combination& k, double t_s, double driven
   const Eigen::Vector3d d_robot =
       T_world_robot.linear().transpose() * (pose->T_odom_robot.translation() - T_world_robot.translation());
   const double yaw_err = wrapDeg(headingDeg(pose->T_odom_robot.linear()) - headingDeg(T_world_robot.linear()));
-  const tslam::geometry::Vector6d e = poseError(*pose, T_world_robot);
+  const geometry::Vector6d e = poseError(*pose, T_world_robot);
   const double nees = e.dot(pose->covariance.ldlt().solve(e));
   const Eigen::Vector3d bg = k.odometry.ekf().gyroBias(), c = k.odometry.ekf().wheelCalibration();
-  const tslam::geometry::Vector6d vb = k.odometry.ekf().voBias();
+  const geometry::Vector6d vb = k.odometry.ekf().voBias();
   const Eigen::MatrixXd P = k.odometry.ekf().stateCovariance();
   out << k.name << ',' << t_s << ',' << driven_m << ',' << speed_m_s << ',' << d_robot.x() << ',' << d_robot.y() << ','
       << std::sqrt(pose->covariance(1, 1)) << ',' << yaw_err << ',' << std::sqrt(pose->covariance(5, 5)) * kRadToDeg
@@ -214,125 +197,6 @@ void reportProgress(const std::vector<Combination>& combos, std::size_t i, const
   }
 }
 
-// VO's error per increment against the truth, in the robot frame as the
-// filter uses it (T_vo = T_true Exp(e)): what the filter's VO noise model
-// has to represent. Moving increments are also grouped in blocks of
-// kVoBlock: were the error white, the block means would scatter by
-// sd / sqrt(kVoBlock); a bias shows as a mean, a slowly varying one as a
-// larger scatter of the block means.
-class VoErrorStats {
- public:
-  static constexpr std::size_t kVoBlock = 100;
-  void add(const tslam::geometry::Vector6d& error, const tslam::geometry::Matrix6d& covariance_robot, double distance_m) {
-    if (distance_m < kStillM) {
-      ++still_;
-      still_sum_ += error;
-      still_sq_ += error.cwiseAbs2();
-      return;
-    }
-    if (distance_m < kMovingM) return;  // starting or stopping
-    ++moving_;
-    sum_ += error;
-    sq_ += error.cwiseAbs2();
-    driven_m_ += distance_m;
-    nees_sum_ += error.dot(covariance_robot.ldlt().solve(error));
-    block_sum_ += error;
-    if (++block_count_ == kVoBlock) {
-      blocks_.push_back(block_sum_ / static_cast<double>(kVoBlock));
-      block_sum_.setZero();
-      block_count_ = 0;
-    }
-  }
-  nlohmann::json toJson() const {
-    nlohmann::json j;
-    j["moving_increments"] = moving_;
-    j["still_increments"] = still_;
-    j["order"] = "x, y, z (m), roll, pitch, yaw (rad), robot frame";
-    if (moving_ > 0) {
-      const double n = static_cast<double>(moving_);
-      const tslam::geometry::Vector6d mean = sum_ / n;
-      j["moving_mean_per_increment"] = vec(mean);
-      j["moving_sd_per_increment"] = vec((sq_ / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt());
-      j["moving_mean_distance_m"] = driven_m_ / n;
-      j["bias_per_metre"] = vec(sum_ / driven_m_);
-      j["nees_mean"] = nees_sum_ / n;
-    }
-    if (blocks_.size() > 1) {
-      tslam::geometry::Vector6d m = tslam::geometry::Vector6d::Zero(), q = tslam::geometry::Vector6d::Zero();
-      for (const auto& b : blocks_) m += b;
-      m /= static_cast<double>(blocks_.size());
-      for (const auto& b : blocks_) q += (b - m).cwiseAbs2();
-      j["blocks"] = blocks_.size();
-      j["block_means_sd"] = vec((q / static_cast<double>(blocks_.size() - 1)).cwiseSqrt());
-    }
-    if (still_ > 0) {
-      const double n = static_cast<double>(still_);
-      const tslam::geometry::Vector6d mean = still_sum_ / n;
-      j["still_mean_per_increment"] = vec(mean);
-      j["still_sd_per_increment"] = vec((still_sq_ / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt());
-    }
-    return j;
-  }
-
- private:
-  static constexpr double kStillM = 1e-4, kMovingM = 0.1;  // per increment (cruise at 10 Hz: 0.15 m)
-  static std::vector<double> vec(const tslam::geometry::Vector6d& v) { return {v.data(), v.data() + 6}; }
-  std::size_t moving_ = 0, still_ = 0, block_count_ = 0;
-  tslam::geometry::Vector6d sum_ = tslam::geometry::Vector6d::Zero(), sq_ = tslam::geometry::Vector6d::Zero(), block_sum_ = tslam::geometry::Vector6d::Zero();
-  tslam::geometry::Vector6d still_sum_ = tslam::geometry::Vector6d::Zero(), still_sq_ = tslam::geometry::Vector6d::Zero();
-  double driven_m_ = 0, nees_sum_ = 0;
-  std::vector<tslam::geometry::Vector6d> blocks_;
-};
-
-// Recorded VO increments (--vo-record), one CSV line each: stamp_from_ns,
-// stamp_ns, T_from_to_camera as x y z qw qx qy qz, the 36 covariance
-// entries row by row, then (for analysis, not read back) the error against
-// the truth in the robot frame and the true distance. VO never reads the
-// filter, so a replay (--vo-replay) feeds the filter what a live camera
-// pass would, without rendering.
-constexpr const char* kVoRecordHeader =
-    "stamp_from_ns,stamp_ns,x,y,z,qw,qx,qy,qz,covariance_row_major_36,error_x,error_y,error_z,error_roll,error_pitch,"
-    "error_yaw,true_distance_m\n";
-
-void writeVoIncrement(std::ostream& out, const est::VoIncrement& vo, const tslam::geometry::Vector6d& error, double distance_m) {
-  const Eigen::Quaterniond q(vo.T_from_to_camera.linear());
-  const Eigen::Vector3d t = vo.T_from_to_camera.translation();
-  out << hal::toNanoseconds(vo.stamp_from) << ',' << hal::toNanoseconds(vo.stamp) << ',' << t.x() << ',' << t.y() << ','
-      << t.z() << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z();
-  for (int r = 0; r < 6; ++r)
-    for (int c = 0; c < 6; ++c) out << ',' << vo.covariance(r, c);
-  for (int i = 0; i < 6; ++i) out << ',' << error(i);
-  out << ',' << distance_m << '\n';
-}
-
-std::deque<est::VoIncrement> readVoIncrements(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CommandFailure("bench estimation: cannot read the VO record " + path);
-  std::deque<est::VoIncrement> out;
-  std::string line;
-  for (std::size_t number = 1; std::getline(in, line); ++number) {
-    if (number == 1) continue;  // header
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    std::int64_t from_ns = 0, to_ns = 0;
-    double x[7 + 36 + 7];
-    fields >> from_ns >> to_ns;
-    for (double& v : x) fields >> v;
-    if (!fields || !(fields >> std::ws).eof() || !std::isfinite(x[0]))
-      throw CommandFailure("bench estimation: " + path + " line " + std::to_string(number) +
-                           ": expected 2 stamps and 50 numbers");
-    est::VoIncrement vo;
-    vo.stamp_from = hal::timeFromNanoseconds(from_ns);
-    vo.stamp = hal::timeFromNanoseconds(to_ns);
-    vo.T_from_to_camera.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
-    vo.T_from_to_camera.linear() = Eigen::Quaterniond(x[3], x[4], x[5], x[6]).normalized().toRotationMatrix();
-    for (int i = 0; i < 36; ++i) vo.covariance(i / 6, i % 6) = x[7 + i];
-    out.push_back(vo);
-  }
-  if (out.empty()) throw CommandFailure("bench estimation: " + path + ": no VO increments");
-  return out;
-}
-
 // What the VO pass does with the camera: live (render and run VO), or
 // replay a record; either way it measures VO's error.
 struct VoSource {
@@ -345,135 +209,12 @@ struct VoSource {
   void measure(const est::VoIncrement& vo, const hal::sim::Simulator& sim) {
     const Eigen::Isometry3d T_true = sim.T_world_robot(vo.stamp_from).inverse() * sim.T_world_robot(vo.stamp);
     const Eigen::Isometry3d T_vo = T_robot_camera * vo.T_from_to_camera * T_robot_camera.inverse();
-    const tslam::geometry::Matrix6d Ad = tslam::geometry::adjointSE3(T_robot_camera);
-    const tslam::geometry::Vector6d error = tslam::geometry::logSE3(T_true.inverse() * T_vo);
+    const geometry::Matrix6d Ad = geometry::adjointSE3(T_robot_camera);
+    const geometry::Vector6d error = geometry::logSE3(T_true.inverse() * T_vo);
     if (record) writeVoIncrement(*record, vo, error, T_true.translation().norm());
     stats.add(error, Ad * vo.covariance * Ad.transpose(), T_true.translation().norm());
   }
 };
-
-using Checkpoints = std::vector<std::pair<std::string, double>>;
-
-nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints& checkpoints, double camera_rate_hz) {
-  nlohmann::json j;
-  j["camera_rate_hz"] = camera_rate_hz;
-  for (const auto& k : combos) {
-    nlohmann::json c;
-    c["name"] = k.name;
-    c["driven_m"] = k.driven_m;
-    c["simulated_s"] = k.simulated_s;
-    c["pass_wall_s"] = k.wall_s;
-    for (std::size_t i = 0; i < checkpoints.size(); ++i) {
-      const Drift& d = k.drift[i];
-      nlohmann::json x{{"label", checkpoints[i].first}, {"distance_m", checkpoints[i].second}, {"reached", d.reached}};
-      if (d.reached) {
-        x["final_position_error_m"] = d.final_position_m;
-        x["max_position_error_m"] = d.max_position_m;
-        x["final_heading_error_deg"] = d.final_heading_deg;
-        x["max_heading_error_deg"] = d.max_heading_deg;
-      }
-      c["drift"].push_back(x);
-    }
-    const double n = static_cast<double>(std::max<std::size_t>(k.nees_samples, 1));
-    c["nees"] = {{"samples", k.nees_samples},
-                 {"mean", k.nees_sum / n},
-                 {"expected_mean", kDof},
-                 {"position_mean", k.nees_position_sum / n},
-                 {"rotation_mean", k.nees_rotation_sum / n},
-                 {"fraction_in_95_interval", static_cast<double>(k.nees_inside) / n},
-                 {"fraction_above_95_interval", static_cast<double>(k.nees_above) / n},
-                 {"interval", {kChi2Low, kChi2High}}};
-    const auto status = k.odometry.ekf().status();
-    for (const auto& st : status)
-      c["sensors"][est::toString(st.id)] = {{"accepted", st.accepted}, {"gated", st.gated}, {"rejected", st.rejected}};
-    const double us_per_imu = k.odometry_busy_s / static_cast<double>(std::max<std::size_t>(k.imu_samples, 1)) * 1e6;
-    c["ekf_us_per_imu_sample"] = us_per_imu;  // includes the wheel updates between samples
-    c["ekf_headroom_at_200hz"] = 5000.0 / us_per_imu;
-    if (k.vo_frames > 0) {
-      c["vo_frames"] = k.vo_frames;
-      c["vo_estimates"] = k.vo_estimates;
-      c["vo_ms_per_frame"] = k.vo_busy_s / static_cast<double>(k.vo_frames) * 1e3;
-    }
-    j["combinations"].push_back(c);
-  }
-  return j;
-}
-
-// Per axis: translation in mm, rotation in mdeg (per increment), bias per metre driven.
-void printVoError(const nlohmann::json& e) {
-  if (!e.contains("moving_mean_per_increment")) return;
-  std::cout << "\nVO error per increment against the truth, robot frame (" << e["moving_increments"].get<std::size_t>()
-            << " moving increments, " << e["moving_mean_distance_m"].get<double>() << " m each; "
-            << e["still_increments"].get<std::size_t>() << " still); NEES mean " << e["nees_mean"].get<double>()
-            << " (chi-square(6) mean 6)\n";
-  const char* axis[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
-  auto scaled = [](const nlohmann::json& v, int i) { return v[i].get<double>() * (i < 3 ? 1e3 : 1e3 * kRadToDeg); };
-  std::cout << std::left << std::setw(7) << "axis" << std::right << std::setw(10) << "mean" << std::setw(10) << "sd"
-            << std::setw(14) << "sd of means" << std::setw(13) << "if white" << std::setw(16) << "bias per m"
-            << "   (mm or mdeg per increment; bias in mm/m or mdeg/m)\n";
-  for (int i = 0; i < 6; ++i) {
-    std::cout << std::left << std::setw(7) << axis[i] << std::right << std::setw(10)
-              << scaled(e["moving_mean_per_increment"], i) << std::setw(10) << scaled(e["moving_sd_per_increment"], i);
-    if (e.contains("block_means_sd"))
-      std::cout << std::setw(14) << scaled(e["block_means_sd"], i) << std::setw(13)
-                << scaled(e["moving_sd_per_increment"], i) / std::sqrt(static_cast<double>(VoErrorStats::kVoBlock));
-    else
-      std::cout << std::setw(27) << "";
-    std::cout << std::setw(16) << scaled(e["bias_per_metre"], i) << "\n";
-  }
-}
-
-void printText(const nlohmann::json& j) {
-  std::cout << std::fixed << std::setprecision(3);
-  std::cout << "EKF open-chain drift on the simulated ring (camera " << j["camera_rate_hz"].get<double>() << " Hz)\n";
-  for (const auto& c : j["combinations"])
-    std::cout << "  " << std::left << std::setw(14) << c["name"].get<std::string>() << std::right
-              << c["driven_m"].get<double>() << " m driven in " << c["simulated_s"].get<double>()
-              << " s simulated (pass: " << c["pass_wall_s"].get<double>() << " s wall)\n";
-  std::cout << std::left << std::setw(14) << "combination" << std::setw(11) << "distance" << std::right << std::setw(12)
-            << "final pos m" << std::setw(10) << "max pos m" << std::setw(13) << "final hdg deg" << std::setw(12)
-            << "max hdg deg"
-            << "\n";
-  for (const auto& c : j["combinations"]) {
-    for (const auto& d : c["drift"]) {
-      std::cout << std::left << std::setw(14) << c["name"].get<std::string>() << std::setw(11)
-                << d["label"].get<std::string>() << std::right;
-      if (!d["reached"].get<bool>()) {
-        std::cout << std::setw(12) << "not reached"
-                  << "\n";
-        continue;
-      }
-      std::cout << std::setw(12) << d["final_position_error_m"].get<double>() << std::setw(10)
-                << d["max_position_error_m"].get<double>() << std::setw(13)
-                << d["final_heading_error_deg"].get<double>() << std::setw(12)
-                << d["max_heading_error_deg"].get<double>() << "\n";
-    }
-  }
-  std::cout << "\nNEES of the 6-dof pose (1 Hz samples after 10 s; chi-square(6): mean 6, 95 % interval [" << kChi2Low
-            << ", " << kChi2High << "])\n";
-  for (const auto& c : j["combinations"]) {
-    const auto& n = c["nees"];
-    std::cout << std::left << std::setw(14) << c["name"].get<std::string>() << std::right << " mean " << std::setw(9)
-              << n["mean"].get<double>() << "  in interval " << std::setw(6)
-              << 100 * n["fraction_in_95_interval"].get<double>() << " %  above " << std::setw(6)
-              << 100 * n["fraction_above_95_interval"].get<double>() << " %  (" << n["samples"].get<std::size_t>()
-              << " samples); position alone " << n["position_mean"].get<double>() << ", rotation alone "
-              << n["rotation_mean"].get<double>() << " (chi-square(3) mean 3)\n";
-  }
-  printVoError(j["vo_error"]);
-  std::cout << "\nThroughput" << (j["vo_replayed"].get<bool>() ? " (VO replayed: its time is the EKF update only)" : "")
-            << "\n";
-  for (const auto& c : j["combinations"]) {
-    std::cout << std::left << std::setw(14) << c["name"].get<std::string>() << std::right << " EKF "
-              << c["ekf_us_per_imu_sample"].get<double>() << " us per IMU sample (headroom at 200 Hz: x"
-              << std::setprecision(0) << c["ekf_headroom_at_200hz"].get<double>() << std::setprecision(3) << ")";
-    if (c.contains("vo_frames"))
-      std::cout << "; VO " << c["vo_ms_per_frame"].get<double>() << " ms per frame, "
-                << c["vo_estimates"].get<std::size_t>() << " estimates of " << c["vo_frames"].get<std::size_t>()
-                << " frames";
-    std::cout << "\n";
-  }
-}
 
 struct BenchOptions {
   bool json = false;

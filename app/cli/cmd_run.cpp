@@ -52,12 +52,9 @@ struct RunArgs {
   bool overwrite = false;
 };
 
+// Without --config: the demo profile's survey.
 Config configFor(const RunArgs& args) {
-  Config config;
-  // The built-in default survey: about 1.3 km of the ring with its doors, a
-  // LIDAR survey (the camera's rendering would triple the simulation time).
-  config.sim.duration_s = 900.0;
-  config.sim.camera.enabled = false;
+  Config config = args.config_file.empty() ? withProfile("demo") : Config{};
   if (!args.config_file.empty()) {
     try {
       config = loadConfig(args.config_file);

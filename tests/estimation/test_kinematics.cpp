@@ -11,7 +11,7 @@ using Catch::Contains;
 
 namespace {
 
-KinematicsConfig geometry(Platform platform) {
+KinematicsConfig platformGeometry(Platform platform) {
   KinematicsConfig c;
   c.platform = platform;
   c.wheel_radius_m = 0.1;
@@ -36,7 +36,7 @@ const double kSpeedPerTick = 2.0 * std::numbers::pi * 0.1 / 1000.0 / 0.1;
 }  // namespace
 
 TEST_CASE("mecanum: ticks of a combined forward, sideways and turning motion") {
-  WheelOdometry odo(geometry(Platform::mecanum));
+  WheelOdometry odo(platformGeometry(Platform::mecanum));
   REQUIRE_FALSE(odo.update(ticks(1.0, {0, 0, 0, 0})).velocity);  // first: reference only
   // fl, fr, rl, rr = 100, 300, 200, 200 ticks in 0.1 s:
   // vx = 800/4, vy = (-100+300+200-200)/4 = 50, wz = (-100+300-200+200)/(4 * 0.45)
@@ -52,7 +52,7 @@ TEST_CASE("mecanum: ticks of a combined forward, sideways and turning motion") {
 }
 
 TEST_CASE("mecanum: inverse and forward kinematics are each other's inverse") {
-  const auto c = geometry(Platform::mecanum);
+  const auto c = platformGeometry(Platform::mecanum);
   const Eigen::Vector4d u = mecanumInverse(c, 0.7, -0.3, 0.25);
   const PlanarTwist t = mecanumForward(c, u);
   CHECK(t.vx == Approx(0.7));
@@ -62,7 +62,7 @@ TEST_CASE("mecanum: inverse and forward kinematics are each other's inverse") {
 }
 
 TEST_CASE("mecanum: one wheel spinning faster is slip, and raises the covariance") {
-  WheelOdometry consistent(geometry(Platform::mecanum)), slipping(geometry(Platform::mecanum));
+  WheelOdometry consistent(platformGeometry(Platform::mecanum)), slipping(platformGeometry(Platform::mecanum));
   consistent.update(ticks(0.0, {0, 0, 0, 0}));
   slipping.update(ticks(0.0, {0, 0, 0, 0}));
   const auto ok = consistent.update(ticks(0.1, {200, 200, 200, 200}));
@@ -80,7 +80,7 @@ TEST_CASE("a slipping wheel's extra turn is taken out of the forward speed, whic
   for (const Platform platform : {Platform::mecanum, Platform::differential}) {
     for (std::size_t wheel = 0; wheel < 4; ++wheel) {
       INFO(toString(platform) << ", wheel " << wheel);
-      KinematicsConfig config = geometry(platform);
+      KinematicsConfig config = platformGeometry(platform);
       std::array<std::int64_t, 4> forward{200, 200, 200, 200}, backward{-200, -200, -200, -200};
       forward[wheel] = 240;  // 20 % over-spin
       backward[wheel] = -240;
@@ -101,7 +101,7 @@ TEST_CASE("a slipping wheel's extra turn is taken out of the forward speed, whic
     }
   }
   // Turning on the spot, wheels turn both ways: which way the slip went is unknown.
-  WheelOdometry odo(geometry(Platform::mecanum));
+  WheelOdometry odo(platformGeometry(Platform::mecanum));
   odo.update(ticks(0.0, {0, 0, 0, 0}));
   const auto turning = odo.update(ticks(0.1, {-240, 200, -200, 200}));
   REQUIRE(turning.velocity);
@@ -114,7 +114,7 @@ TEST_CASE("a slip's yaw-rate sigmas integrate to the heading error it makes, not
   // fast for slip_correlation_s: every measured yaw rate is the slip's error.
   for (const Platform platform : {Platform::mecanum, Platform::differential}) {
     INFO(toString(platform));
-    const KinematicsConfig config = geometry(platform);
+    const KinematicsConfig config = platformGeometry(platform);
     WheelOdometry odo(config);
     const double dt = 0.01, ticks_per_interval = 1.0 / kSpeedPerTick / 10.0;  // 1 m/s
     const int intervals = static_cast<int>(std::lround(config.slip_correlation_s / dt));
@@ -138,7 +138,7 @@ TEST_CASE("a slip's yaw-rate sigmas integrate to the heading error it makes, not
 }
 
 TEST_CASE("differential: two wheels give forward speed and yaw rate, no sideways motion") {
-  WheelOdometry odo(geometry(Platform::differential));
+  WheelOdometry odo(platformGeometry(Platform::differential));
   odo.update(ticks(0.0, {0, 0}));
   const auto r = odo.update(ticks(0.1, {100, 300}));
   REQUIRE(r.velocity);
@@ -150,7 +150,7 @@ TEST_CASE("differential: two wheels give forward speed and yaw rate, no sideways
 }
 
 TEST_CASE("differential skid steer: front and rear wheels disagreeing on one side is slip") {
-  WheelOdometry odo(geometry(Platform::differential));
+  WheelOdometry odo(platformGeometry(Platform::differential));
   odo.update(ticks(0.0, {0, 0, 0, 0}));
   const auto same = odo.update(ticks(0.1, {100, 300, 100, 300}));
   REQUIRE(same.velocity);
@@ -163,7 +163,7 @@ TEST_CASE("differential skid steer: front and rear wheels disagreeing on one sid
 }
 
 TEST_CASE("encoders: bad messages are rejected with the reason") {
-  WheelOdometry odo(geometry(Platform::mecanum));
+  WheelOdometry odo(platformGeometry(Platform::mecanum));
   CHECK_THAT(odo.update(ticks(0.0, {0, 0})).rejection, Contains("2 wheels") && Contains("needs 4"));
   odo.update(ticks(1.0, {0, 0, 0, 0}));
   const auto zero = odo.update(ticks(1.0, {5, 5, 5, 5}));

@@ -279,11 +279,13 @@ Config loadConfig(const std::filesystem::path& path, Config base) {
   return parseConfig(text.str(), path.string(), std::move(base));
 }
 
-std::string defaultConfigYaml() {
-  Config defaults;
+std::string defaultConfigYaml(const std::string& profile) {
+  Config defaults = profile.empty() ? Config{} : withProfile(profile);
   YamlPrinter printer(true);
   describe(printer, defaults);
-  return "# tunnelslam configuration: every option with its default.\n" + printer.text();
+  const std::string title = profile.empty() ? "every option with its default"
+                                            : "every option with its default under profile '" + profile + "'";
+  return "# tunnelslam configuration: " + title + ".\n" + printer.text();
 }
 
 std::string toYaml(const Config& config) {

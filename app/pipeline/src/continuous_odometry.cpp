@@ -12,9 +12,9 @@ ContinuousOdometry::ContinuousOdometry(double window_s, double max_extrapolation
 // One step of the body twist (v, w), constant over dt, from a sample's pose.
 Eigen::Isometry3d ContinuousOdometry::advance(const Sample& from, const Eigen::Vector3d& v_robot,
                                               const Eigen::Vector3d& w_robot, double dt_s) {
-  tslam::geometry::Vector6d xi;
+  geometry::Vector6d xi;
   xi << v_robot * dt_s, w_robot * dt_s;
-  return from.T_odom_robot * tslam::geometry::expSE3(xi);
+  return from.T_odom_robot * geometry::expSE3(xi);
 }
 
 void ContinuousOdometry::append(const Sample& sample) {
@@ -39,8 +39,8 @@ void ContinuousOdometry::addPose(hal::Time stamp, const Eigen::Isometry3d& T_odo
   Sample next{stamp, T_odom_robot, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   if (!path_.empty()) {
     const Sample& last = path_.back();
-    const tslam::geometry::Vector6d twist =
-        tslam::geometry::logSE3(last.T_odom_robot.inverse() * T_odom_robot) / hal::toSeconds(stamp - last.stamp);
+    const geometry::Vector6d twist =
+        geometry::logSE3(last.T_odom_robot.inverse() * T_odom_robot) / hal::toSeconds(stamp - last.stamp);
     next.v_robot = twist.head<3>();
     next.w_robot = twist.tail<3>();
   }
@@ -59,8 +59,8 @@ std::optional<Eigen::Isometry3d> ContinuousOdometry::poseAt(hal::Time t) const {
       std::upper_bound(path_.begin(), path_.end(), t, [](hal::Time x, const Sample& s) { return x < s.stamp; });
   const Sample& before = *std::prev(later);
   const double fraction = hal::toSeconds(t - before.stamp) / hal::toSeconds(later->stamp - before.stamp);
-  const tslam::geometry::Vector6d step = tslam::geometry::logSE3(before.T_odom_robot.inverse() * later->T_odom_robot);
-  return before.T_odom_robot * tslam::geometry::expSE3(fraction * step);
+  const geometry::Vector6d step = geometry::logSE3(before.T_odom_robot.inverse() * later->T_odom_robot);
+  return before.T_odom_robot * geometry::expSE3(fraction * step);
 }
 
 }  // namespace tslam::app

@@ -58,7 +58,7 @@ SmsVerdict judgeSmsIncrement(const registration::RegistrationResult& result, con
   // increment's own uncertainty (a 0.5 m limit says nothing on an 8 cm step).
   if (config.check_ekf_agreement && !from_features) {
     const Eigen::Isometry3d T_diff = T_prev_cur_ekf.inverse() * result.T_target_source;
-    const registration::Vector6d e = tslam::geometry::logSE3(T_diff);  // its rotation part is the rotation vector
+    const registration::Vector6d e = geometry::logSE3(T_diff);  // its rotation part is the rotation vector
     if (T_diff.translation().norm() > config.max_ekf_disagreement_m ||
         e.tail<3>().norm() > config.max_ekf_disagreement_deg * kDegToRad ||
         e.dot(odometry_information * e) > config.max_ekf_disagreement_chi2)

@@ -8,7 +8,7 @@ namespace tslam::app {
 
 KeyframeStore::KeyframeStore(std::filesystem::path folder, std::size_t capacity, registration::NormalConfig normals)
     : folder_(std::move(folder)), capacity_(std::max<std::size_t>(capacity, 2)), normals_(normals) {
-  std::filesystem::create_directories(folder_);
+  if (!folder_.empty()) std::filesystem::create_directories(folder_);
 }
 
 std::filesystem::path KeyframeStore::pathOf(std::int64_t id) const {
@@ -18,10 +18,12 @@ std::filesystem::path KeyframeStore::pathOf(std::int64_t id) const {
 }
 
 void KeyframeStore::add(std::int64_t id, std::shared_ptr<const registration::PreparedCloud> cloud) {
-  registration::PointCloud stored;
-  stored.positions = cloud->cloud().positions;
-  stored.intensities = cloud->cloud().intensities;
-  registration::writeCloud(pathOf(id), stored, registration::CloudFormat::PlyBinary);
+  if (!folder_.empty()) {
+    registration::PointCloud stored;
+    stored.positions = cloud->cloud().positions;
+    stored.intensities = cloud->cloud().intensities;
+    registration::writeCloud(pathOf(id), stored, registration::CloudFormat::PlyBinary);
+  }
   touch(id, std::move(cloud));
 }
 
@@ -43,7 +45,7 @@ void KeyframeStore::touch(std::int64_t id, std::shared_ptr<const registration::P
   if (auto it = cache_.find(id); it != cache_.end()) recency_.erase(it->second.position);
   recency_.push_front(id);
   cache_[id] = Entry{std::move(cloud), recency_.begin()};
-  while (cache_.size() > capacity_) {
+  while (!folder_.empty() && cache_.size() > capacity_) {
     cache_.erase(recency_.back());
     recency_.pop_back();
   }

@@ -8,6 +8,7 @@
 
 #include "pipeline_internal.hpp"
 #include "tslam/app/door_detector.hpp"
+#include "tslam/app/scan_to_cloud.hpp"
 
 namespace tslam::app {
 

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "tslam/app/fault_tolerance.hpp"
+#include "tslam/app/feature_fallback.hpp"
 #include "tslam/geometry/lie.hpp"
 
 namespace tslam::app::detail {

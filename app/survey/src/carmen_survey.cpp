@@ -171,60 +171,12 @@ void requireReplayable(const hal::carmen::CarmenSource& source) {
 
 }  // namespace
 
+// The planar profile (app/config/profiles/planar.yaml) with the laser's
+// extrinsic from the log itself.
 Config planarDefaults(Config config, const Eigen::Isometry3d& T_robot_laser) {
-  auto& p = config.pipeline;
-  p.cloud_source = "lidar";
-  p.deskew = false;  // CARMEN scans carry no per-point times
-  p.lidar_extrinsic = toExtrinsic(T_robot_laser);
-  p.accumulate_scans = 1;  // a 2D scan is dense along its line: one scan per keyframe
-  p.keyframes = {0.5, 10.0, 0.0};
-  p.doors.enabled = false;
-  auto& ft = p.fault_tolerance;
-  ft.near_m = 0.05;
-  ft.far_m = 50.0;
-  ft.max_ekf_disagreement_m = 0.5;
-  ft.max_ekf_disagreement_deg = 10.0;
-  // The relative gate off (a chi-square nothing reaches): these robots'
-  // odometry is worse than its per-metre sigmas say, so the gate would throw
-  // away good matches and leave doubled walls in the maps
-  // (docs/benchmarks-history.md, Real data). The absolute limits above stay.
-  ft.max_ekf_disagreement_chi2 = 1e12;
-  ft.edge_sigma_floor_m = 0.02;
-  // Wheel odometry of these robots: a few percent of the distance, degrees per metre in yaw.
-  p.degeneracy.odom_sigma_per_m = 0.05;
-  p.degeneracy.odom_sigma_deg_per_m = 2.0;
-  p.gravity_prior = true;
-  p.gravity_prior_sigma_floor_deg = 0.1;
-
-  auto& r = config.registration;
-  r.method = "icp";
-  r.sampling.voxel_m = 0.05;
-  r.sampling.remove_floor = false;
-  r.normals.planar = true;
-  r.normals.k_neighbours = 10;
-  r.normals.radius_m = 0.5;
-  r.normals.min_neighbours = 4;
-  r.icp.metric = registration::IcpMetric::PointToPlane;  // what the three logs were measured with
-  // ...and without the survey's normal-angle check (set for 3D views that
-  // overlap in part). It changes the loop closures found on these logs, which
-  // have no ground truth to decide by, so they keep what they were measured
-  // with.
-  r.icp.max_normal_angle_deg = 180.0;
-  r.icp.max_correspondence_distance_m = 0.3;
-  r.icp.kernel_scale_m = 0.05;
-  r.icp.residual_sigma_m = 0.02;
-
-  auto& g = config.graph.neighbours;
-  g.k = 5;
-  g.radius_m = 5.0;
-
-  // No IMU: the EKF runs on the odometry poses alone; the start is level and
-  // the planar odometry keeps it so (its out-of-plane doubt is tiny).
-  auto& e = config.estimation;
-  e.ekf.initial_attitude_sigma_rad = 1e-4;
-  e.odometry_pose.out_of_plane_sigma_m = 1e-4;
-  e.odometry_pose.out_of_plane_sigma_rad = 1e-5;
-  return config;
+  Config planar = withProfile("planar", std::move(config));
+  planar.pipeline.lidar_extrinsic = toExtrinsic(T_robot_laser);
+  return planar;
 }
 
 SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path& log, const SurveyOptions& options,

@@ -35,16 +35,17 @@ std::vector<KnownDoor> knownDoors(const hal::sim::World& world) {
   return doors;
 }
 
+// The position errors' statistics are the evaluation's (one computation for
+// the summary and `tunnelslam eval`); no alignment: both are in the world frame.
 TrajectoryError errorAgainst(const std::vector<Eigen::Vector3d>& truth, const std::vector<Eigen::Vector3d>& estimate) {
+  std::vector<double> errors_m;
+  for (std::size_t i = 0; i < truth.size(); ++i) errors_m.push_back((truth[i] - estimate[i]).norm());
   TrajectoryError e;
-  double sum2 = 0.0;
-  for (std::size_t i = 0; i < truth.size(); ++i) {
-    const double d = (truth[i] - estimate[i]).norm();
-    sum2 += d * d;
-    e.max_m = std::max(e.max_m, d);
-    e.final_m = d;
-  }
-  e.rms_m = truth.empty() ? 0.0 : std::sqrt(sum2 / static_cast<double>(truth.size()));
+  if (errors_m.empty()) return e;
+  e.final_m = errors_m.back();
+  const eval::ErrorStats stats = eval::statsOf(std::move(errors_m));
+  e.rms_m = stats.rmse;
+  e.max_m = stats.max;
   return e;
 }
 

@@ -4,6 +4,7 @@
 // the YAML file. Nothing below app/ ever sees YAML.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "tslam/app/config_schema.hpp"
 #include "tslam/app/pipeline_config.hpp"
@@ -56,8 +57,18 @@ void describe(ConfigVisitor& v, Config& config);
 // What the text sets is laid over `base`; the rest keeps base's values.
 Config parseConfig(const std::string& yaml_text, const std::string& source, Config base = {});
 Config loadConfig(const std::filesystem::path& path, Config base = {});
-// The full default file, every option with its documentation.
-std::string defaultConfigYaml();
+// The full default file, every option with its documentation; with a
+// profile's settings laid over the built-in defaults when one is named.
+std::string defaultConfigYaml(const std::string& profile = "");
+
+// Configuration profiles: YAML files shipped in app/config/profiles/ (built
+// into the binary), each a set of defaults for one kind of run laid over the
+// built-in ones ("planar": a 2D scanner with wheel odometry, CARMEN logs;
+// "demo": the survey `tunnelslam run` makes without --config).
+std::vector<std::string> profileNames();
+// `base` with the profile's settings over it; ConfigError naming the
+// profiles there are on an unknown name.
+Config withProfile(const std::string& name, Config base = {});
 // Any config written back as YAML (same layout as the default file).
 std::string toYaml(const Config& config);
 

@@ -2,7 +2,9 @@
 // Keyframe clouds on disk with a bounded in-memory cache, so memory does not
 // grow with the survey's length. Each keyframe's sampled cloud (robot frame)
 // is written once as binary PLY (also a run output); a cache miss reads it
-// back and rebuilds normals and the k-d tree.
+// back and rebuilds normals and the k-d tree. With no folder (an empty path)
+// every cloud stays in memory and nothing is written: for short runs and
+// tests of the pipeline alone.
 #include <cstdint>
 #include <filesystem>
 #include <list>
