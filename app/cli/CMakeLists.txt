@@ -29,6 +29,8 @@ add_executable(tunnelslam
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)
 tslam_set_warnings(tunnelslam)
+# At build/<preset>/app/tunnelslam, where the Makefile, the scripts and the docs find it.
+set_target_properties(tunnelslam PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app)
 install(TARGETS tunnelslam RUNTIME DESTINATION bin)
 
 # The onboard service (docs/deployment.md): a systemd unit with the watchdog.
