@@ -41,7 +41,7 @@ namespace {
 namespace reg = tslam::registration;
 
 constexpr double kVoxel = 0.25;
-// app/src/feature_fallback.cpp's ambiguity margin (fitness).
+// app/pipeline/src/feature_fallback.cpp's ambiguity margin (fitness).
 constexpr double kAmbiguityFitness = 0.05;
 
 double cpuMs() {

@@ -1,5 +1,5 @@
 // The schema of the top-level configuration. Each stage's section is
-// declared by a describe() beside it in app/src/config_*.cpp.
+// declared by a describe() beside it in app/config/src/config_*.cpp.
 #include "tslam/app/config.hpp"
 
 namespace tslam::app {

@@ -1,6 +1,6 @@
 #pragma once
 // The registration stage's configuration: how scans are sampled and prepared
-// and which method aligns them. Mapped to YAML in app/src/config_registration.cpp.
+// and which method aligns them. Mapped to YAML in app/config/src/config_registration.cpp.
 #include <memory>
 #include <string>
 

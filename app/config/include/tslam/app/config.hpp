@@ -28,7 +28,7 @@ struct RunConfig {
 };
 
 // The registration module's generic defaults, tuned for what the survey
-// robot sees (app/src/config_registration.cpp says why).
+// robot sees (app/config/src/config_registration.cpp says why).
 registration::RegistrationConfig surveyRegistrationDefaults();
 
 struct Config {
@@ -43,14 +43,14 @@ struct Config {
   ServiceConfig service;                                                         // config_service.cpp
 };
 
-void describe(ConfigVisitor& v, hal::sim::SimConfig& config);               // app/src/config_sim.cpp
-void describe(ConfigVisitor& v, estimation::EstimationConfig& config);      // app/src/config_estimation.cpp
-void describe(ConfigVisitor& v, PipelineConfig& config);                    // app/src/config_pipeline.cpp
-void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/src/config_registration.cpp
-void describe(ConfigVisitor& v, graph::GraphConfig& config);                // app/src/config_graph.cpp
-void describe(ConfigVisitor& v, hal::log::LogConfig& config);               // app/src/config_log.cpp
-void describe(ConfigVisitor& v, BackendsConfig& config);                    // app/src/config_backends.cpp
-void describe(ConfigVisitor& v, ServiceConfig& config);                     // app/src/config_service.cpp
+void describe(ConfigVisitor& v, hal::sim::SimConfig& config);               // app/config/src/config_sim.cpp
+void describe(ConfigVisitor& v, estimation::EstimationConfig& config);      // app/config/src/config_estimation.cpp
+void describe(ConfigVisitor& v, PipelineConfig& config);                    // app/config/src/config_pipeline.cpp
+void describe(ConfigVisitor& v, registration::RegistrationConfig& config);  // app/config/src/config_registration.cpp
+void describe(ConfigVisitor& v, graph::GraphConfig& config);                // app/config/src/config_graph.cpp
+void describe(ConfigVisitor& v, hal::log::LogConfig& config);               // app/config/src/config_log.cpp
+void describe(ConfigVisitor& v, BackendsConfig& config);                    // app/config/src/config_backends.cpp
+void describe(ConfigVisitor& v, ServiceConfig& config);                     // app/config/src/config_service.cpp
 void describe(ConfigVisitor& v, Config& config);
 
 // Parses YAML text; `source` names it in error messages (usually the path).

@@ -1,7 +1,7 @@
 #pragma once
 // Configuration of the SLAM pipeline (the paper's 14-step flow and its
 // fault-tolerance rules). Mapped to the `pipeline` YAML section in
-// app/src/config_pipeline.cpp; the stages' own configs live beside them.
+// app/config/src/config_pipeline.cpp; the stages' own configs live beside them.
 #include <string>
 #include <vector>
 
@@ -102,7 +102,7 @@ struct NeighbourMatchConfig {
 };
 
 // Feature registration (ISS + FPFH + RANSAC, refined by ICP) where the
-// guess is poor, gated against the guess (app/src/feature_fallback.cpp,
+// guess is poor, gated against the guess (app/pipeline/src/feature_fallback.cpp,
 // docs/pipeline.md "Feature fallback").
 struct FeatureFallbackConfig {
   bool enabled = false;
@@ -124,7 +124,7 @@ struct FeatureFallbackConfig {
 // Loop closure where the graph has drifted beyond the neighbours' reach (the
 // ring's return to the start after a lap): earlier keyframes inside the
 // current keyframe's uncertainty, registered from a place hypothesis, kept
-// inside the same gate (app/src/loop_closure.cpp, docs/pipeline.md "Loop
+// inside the same gate (app/pipeline/src/loop_closure.cpp, docs/pipeline.md "Loop
 // closure beyond the neighbours").
 struct LoopClosureConfig {
   bool enabled = true;
