@@ -47,7 +47,9 @@ std::string initialise(graph::G2oFile& file, const std::string& init) {
 void runOptimize(const OptimizeArgs& a) {
   graph::G2oFile file;
   try {
-    file = graph::readG2o(std::filesystem::path(a.input));
+    // The command refuses a non-PSD information matrix (file:line) until it
+    // offers the policy as an option (--information, issue 33's branch).
+    file = graph::readG2o(std::filesystem::path(a.input), {graph::InformationPolicy::kReject});
   } catch (const graph::G2oError& e) {
     throw CommandFailure(e.what());
   }
