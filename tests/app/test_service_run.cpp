@@ -176,7 +176,7 @@ TEST_CASE("service run: SIGTERM mid-run writes the outputs, systemd hears READY,
       60s * kSlow);
   INFO(test::readFile(dir / "log"));
   REQUIRE(code);
-  CHECK(*code == 0);
+  CHECK(*code == 130);  // stopped by a signal, every output written (docs/formats.md, exit codes)
   const auto summary = readJson(dir / "out" / "summary.json");
   CHECK(summary["stopped_early"] == true);
   CHECK(summary["duration_s"].get<double>() < 250.0);
