@@ -62,6 +62,9 @@ nlohmann::json toJson(const std::vector<Combination>& combos, const Checkpoints&
 }
 
 // Per axis: translation in mm, rotation in mdeg (per increment), bias per metre driven.
+namespace {
+
+// VO's error per increment against the truth, as a table.
 void printVoError(const nlohmann::json& e) {
   if (!e.contains("moving_mean_per_increment")) return;
   std::cout << "\nVO error per increment against the truth, robot frame (" << e["moving_increments"].get<std::size_t>()
@@ -84,6 +87,8 @@ void printVoError(const nlohmann::json& e) {
     std::cout << std::setw(16) << scaled(e["bias_per_metre"], i) << "\n";
   }
 }
+
+}  // namespace
 
 void printText(const nlohmann::json& j) {
   std::cout << std::fixed << std::setprecision(3);

@@ -168,7 +168,7 @@ r::RegistrationConfig surveyRegistrationDefaults() {
   // where two views overlap only in part, the points beyond one view take
   // their nearest partners there and pull the match along the wall. Their
   // normals differ by the corner's angle, a wall's own pairs by the normals'
-  // scatter (docs/benchmarks-history.md, Pipeline, session 11).
+  // scatter.
   c.icp.max_normal_angle_deg = 30.0;
   return c;
 }

@@ -1,6 +1,5 @@
 // The paper's flow, one keyframe at a time. Each numbered step below is one
 // of the 14 steps of the method (docs/pipeline.md).
-#include "tslam/geometry/rotation.hpp"
 #include "tslam/app/pipeline.hpp"
 
 #include <cmath>
@@ -9,6 +8,7 @@
 #include "pipeline_internal.hpp"
 #include "tslam/app/door_detector.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
+#include "tslam/geometry/rotation.hpp"
 
 namespace tslam::app {
 

@@ -49,8 +49,7 @@ struct IcpConfig {
   // normals times the offsets between two clouds' scan patterns (shifted by
   // the motion, one way ahead of the robot, the other way behind) make a yaw
   // torque, a yaw bias of every match that an open chain integrates and that
-  // exact normals do not have (docs/benchmarks-history.md, Pipeline, session
-  // 6). The result's fitness then counts only the source points that pass it.
+  // exact normals do not have. The result's fitness then counts only the source points that pass it.
   double min_source_planarity = 0.0;
   RobustKernel kernel = RobustKernel::Huber;
   double kernel_scale_m = 0.1;  // residual where the kernel starts down-weighting

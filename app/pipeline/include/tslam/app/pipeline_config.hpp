@@ -176,8 +176,7 @@ struct PipelineConfig {
   // keeps the candidate nearest each voxel's centroid, so a denser stride
   // makes the sampled cloud depend less on the pixel lattice (which moves
   // with the camera); its cost is small next to the cloud stages, and every
-  // pixel was no better than every 2nd (docs/benchmarks-history.md,
-  // Pipeline, session 11).
+  // pixel was no better than every 2nd (docs/benchmarks.md, Pipeline).
   int camera_pixel_stride = 2;
   // A keyframe's LIDAR cloud merges its own scan with up to this many - 1
   // scans taken since the previous keyframe, placed by the EKF increments.
