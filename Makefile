@@ -63,11 +63,11 @@ cross-test: cross-build
 	toolchains/compare-native-cross.sh $(NATIVE_BUILD)/app/tunnelslam $(CROSS_BUILD)/app/tunnelslam
 
 # What CI runs of the cross build (.ci/run, after `make test`): every suite
-# but the app's (its surveys are most of the ~17 min the full set takes
-# under qemu), then the native/cross comparison, which runs a whole survey
-# on aarch64.
+# but the app's and the bag and KITTI survey tests (their surveys are most of
+# the ~17 min the full set takes under qemu), then the native/cross
+# comparison, which runs a whole survey on aarch64.
 cross-ci:
-	$(MAKE) cross-test CROSS_TEST_EXCLUDE='^tslam_(app|devices_survey)_tests:'
+	$(MAKE) cross-test CROSS_TEST_EXCLUDE='^tslam_(app|devices_survey|ros2_survey|kitti_survey)_tests:'
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

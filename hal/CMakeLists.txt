@@ -37,6 +37,14 @@ target_sources(tslam_hal PRIVATE
   src/log/log_info.cpp
   src/log/log_export.cpp
   src/log/log_config.cpp)
+
+# ROS 2 bags in MCAP: CDR decoding of the common sensor messages (ros2/).
+target_sources(tslam_hal PRIVATE
+  src/ros2/cdr.cpp
+  src/ros2/ros2_messages.cpp
+  src/ros2/point_cloud2.cpp
+  src/ros2/bag_layout.cpp
+  src/ros2/bag_source.cpp)
 target_link_libraries(tslam_hal PRIVATE PkgConfig::ZSTD PkgConfig::LZ4 nlohmann_json::nlohmann_json)
 
 # Real device backends (can/, lidar/, serial/, gpio/, usb/, camera/).

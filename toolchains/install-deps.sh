@@ -24,6 +24,10 @@ packages=(
   libsuitesparse-dev
   chromium  # test dependency: renders report.html headless (tests/export)
 )
+# Test dependency: node and npm run the official MCAP and ROS 2 libraries
+# (tests/log, tests/ros2). Only where there is no node at all: a node from
+# another source (NodeSource bundles npm) must not be replaced.
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 cross_arch=""
 while [ $# -gt 0 ]; do
   case "$1" in

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "tslam/app/evaluation.hpp"
+#include "tslam/app/kitti_metric.hpp"
 
 namespace tslam::app::cli {
 
@@ -197,14 +198,52 @@ void addRpe(CLI::App& eval) {
   });
 }
 
+// The KITTI odometry benchmark's metric on two KITTI pose files (frame by frame).
+void addKitti(CLI::App& eval) {
+  struct Args {
+    std::string truth, estimate;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  auto* cmd = eval.add_subcommand(
+      "kitti", "KITTI odometry metric: translational % and rotational deg/100 m over 100..800 m segments");
+  cmd->add_option("GT", args->truth, "ground truth, KITTI poses (3x4 row-major a line, one per frame)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("EST", args->estimate, "estimate, KITTI poses, as many frames as GT")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--json", args->json, "print the result as JSON");
+  cmd->callback([args] {
+    failingAsCommand([&] {
+      const auto m = kitti::metric(kitti::readPoses(args->truth), kitti::readPoses(args->estimate));
+      if (!args->json) {
+        std::cout << kitti::formatMetric(m);
+        return;
+      }
+      json out{{"segments", m.segments},
+               {"translation_percent", m.translation_percent},
+               {"rotation_deg_per_100m", m.rotation_deg_per_100m},
+               {"by_length", json::array()}};
+      for (const auto& e : m.by_length)
+        out["by_length"].push_back({{"length_m", e.length_m},
+                                    {"segments", e.segments},
+                                    {"translation_percent", e.translation_percent},
+                                    {"rotation_deg_per_100m", e.rotation_deg_per_100m}});
+      std::cout << out.dump(2) << "\n";
+    });
+  });
+}
+
 }  // namespace
 
 void addEvalCommand(CLI::App& app) {
-  auto* eval = app.add_subcommand("eval", "score trajectories: relation metric, ATE, RPE");
+  auto* eval = app.add_subcommand("eval", "score trajectories: relation metric, ATE, RPE, KITTI");
   eval->require_subcommand(1);
   addRelations(*eval);
   addAte(*eval);
   addRpe(*eval);
+  addKitti(*eval);
 }
 
 }  // namespace tslam::app::cli

@@ -8,10 +8,13 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "tslam/app/bag_survey.hpp"
 #include "tslam/app/carmen_survey.hpp"
 #include "tslam/app/config.hpp"
 #include "tslam/app/export/export_run.hpp"
 #include "tslam/app/field_log.hpp"
+#include "tslam/app/kitti_survey.hpp"
+#include "tslam/app/scan_sequence.hpp"
 #include "tslam/app/resume.hpp"
 #include "tslam/app/service.hpp"
 #include "tslam/app/survey.hpp"
@@ -44,6 +47,10 @@ struct RunArgs {
   std::string replay;
   std::string carmen;
   CarmenReplayOptions carmen_replay;
+  std::string bag;
+  std::string kitti;
+  std::string scans;
+  std::vector<std::string> topics;  // KIND=NAME
   double duration_s = -1;
   bool quiet = false;
   bool no_export = false;
@@ -101,9 +108,67 @@ SurveySummary runLiveSurvey(const Config& config, hal::devices::DeviceSource& so
   return runSurvey(config, input, live);
 }
 
+// --topic KIND=NAME, each KIND at most once.
+hal::ros2::BagConfig bagTopics(const std::vector<std::string>& topics) {
+  hal::ros2::BagConfig config;
+  for (const std::string& t : topics) {
+    const auto eq = t.find('=');
+    const auto kind = hal::ros2::kindFromName(t.substr(0, eq));
+    if (eq == std::string::npos || !kind || eq + 1 == t.size())
+      throw CLI::ValidationError("--topic", "'" + t + "': expected KIND=NAME with KIND lidar, laser, imu or odometry");
+    if (!config.topics.emplace(*kind, t.substr(eq + 1)).second)
+      throw CLI::ValidationError("--topic", "'" + t + "': " + hal::ros2::kindName(*kind) + " given twice");
+  }
+  return config;
+}
+
+SurveySummary runBag(const Config& config, const RunArgs& args, const SurveyOptions& options) {
+  BagRunOptions run;
+  run.bag = bagTopics(args.topics);
+  run.config_file = args.config_file;
+  try {
+    std::string layout;
+    auto summary = runBagSurvey(config, args.bag, options, run, &layout);
+    std::cout << "ROS 2 bag " << args.bag << ":\n" << layout;
+    return summary;
+  } catch (const hal::ros2::BagError& e) {
+    throw CommandFailure(std::string("ROS 2 bag: ") + e.what());
+  } catch (const hal::log::LogError& e) {
+    throw CommandFailure(std::string("ROS 2 bag: ") + e.what());
+  }
+}
+
+SurveySummary runKitti(const Config& config, const RunArgs& args, const SurveyOptions& options) {
+  KittiRunOptions run;
+  run.config_file = args.config_file;
+  KittiOutputs outputs;
+  try {
+    auto summary = runKittiSurvey(config, args.kitti, options, run, &outputs);
+    std::cout << "KITTI sequence " << args.kitti << ": poses in " << outputs.poses.string() << "\n";
+    if (outputs.metric) std::cout << kitti::formatMetric(*outputs.metric);
+    return summary;
+  } catch (const SequenceError& e) {
+    throw CommandFailure(std::string("KITTI sequence: ") + e.what());
+  }
+}
+
+SurveySummary runScans(const Config& config, const RunArgs& args, const SurveyOptions& options) {
+  try {
+    auto summary = runScanFolderSurvey(config, args.scans, options, args.config_file);
+    std::cout << "scans in " << args.scans << ": every scan's pose in "
+              << (options.out_dir / "trajectory_scans.tum").string() << "\n";
+    return summary;
+  } catch (const SequenceError& e) {
+    throw CommandFailure(std::string("scan folder: ") + e.what());
+  }
+}
+
 SurveySummary runConfiguredSurvey(const Config& config, const RunArgs& args, hal::devices::DeviceSource* live,
                                   const SurveyOptions& options) {
   if (!args.replay.empty()) return runReplaySurvey(config, args.replay, options);
+  if (!args.bag.empty()) return runBag(config, args, options);
+  if (!args.kitti.empty()) return runKitti(config, args, options);
+  if (!args.scans.empty()) return runScans(config, args, options);
   if (!args.carmen.empty()) {
     try {
       CarmenReplayOptions replay = args.carmen_replay;
@@ -176,7 +241,10 @@ void runCommand(const RunArgs& args) {
   if (args.resume) options.resume = resumeFrom(options.out_dir);
 
   auto onboard = service::OnboardService::fromEnvironment(config.service, std::cerr);
-  const auto live = args.replay.empty() && args.carmen.empty() ? openLiveDevices(config) : nullptr;
+  const auto live =
+      args.replay.empty() && args.carmen.empty() && args.bag.empty() && args.kitti.empty() && args.scans.empty()
+          ? openLiveDevices(config)
+          : nullptr;
   options.skip_to_checkpoint = live == nullptr;  // a log or the simulator starts again from its beginning
   if (args.self_test) {
     const auto report = onboard.selfTest(config, live.get(), std::cout);
@@ -184,7 +252,7 @@ void runCommand(const RunArgs& args) {
       throw CommandFailure("self-test failed: " + failure->name + ": " + failure->detail);
   }
   options.heartbeat = [&onboard, source = live.get()] { onboard.heartbeat(source); };
-  const auto recorder = startRunLog(config, args.replay, options);  // log.enabled: records through options.tap
+  const auto recorder = startRunLog(config, args.replay.empty() ? args.bag : args.replay, options);  // log.enabled: records through options.tap
   onboard.started(options.resume ? "surveying (resumed)" : "surveying");
   SurveySummary summary;
   {
@@ -236,6 +304,35 @@ void addRunCommand(CLI::App& app) {
       ->type_name("LINES")
       ->capture_default_str()
       ->needs("--carmen");
+  auto* bag = cmd->add_option("--bag", args->bag,
+                               "run on a ROS 2 bag in MCAP (CDR): PointCloud2 or LaserScan, Imu, Odometry, "
+                               "/tf_static (docs/formats.md)")
+                  ->type_name("FILE.mcap")
+                  ->check(CLI::ExistingFile)
+                  ->excludes("--replay")
+                  ->excludes("--carmen");
+  cmd->add_option("--kitti", args->kitti,
+                  "run on a KITTI odometry sequence (velodyne/*.bin, times.txt, calib.txt; poses.txt scores it): "
+                  "LIDAR only, scan-to-scan odometry with a constant-velocity guess")
+      ->type_name("DIR")
+      ->check(CLI::ExistingDirectory)
+      ->excludes("--replay")
+      ->excludes("--carmen")
+      ->excludes(bag);
+  cmd->add_option("--scans", args->scans,
+                  "run on a folder of PLY/PCD/KITTI-bin scans in name order (times from times.txt or the file "
+                  "names): LIDAR only, as --kitti")
+      ->type_name("DIR")
+      ->check(CLI::ExistingDirectory)
+      ->excludes("--replay")
+      ->excludes("--carmen")
+      ->excludes("--kitti")
+      ->excludes(bag);
+  cmd->add_option("--topic", args->topics,
+                  "ROS 2 bag: the topic of a kind where the bag has several (lidar, laser, imu, odometry); "
+                  "repeatable")
+      ->type_name("KIND=NAME")
+      ->needs(bag);
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
   cmd->add_flag("--no-export", args->no_export,
                 "skip `tunnelslam export` (radiation map, plots, report.html) at the end");

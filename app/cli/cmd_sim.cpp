@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "tslam/app/config.hpp"
 #include "tslam/app/field_log.hpp"
+#include "tslam/app/kitti_survey.hpp"
 #include "tslam/app/sim_files.hpp"
 #include "tslam/hal/sim/simulator.hpp"
 
@@ -34,7 +35,7 @@ void runStreams(sim::Simulator& s) {
 void addSimCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim", "simulate a world and survey; write its ground truth and world files");
   struct Options {
-    std::string world, config_file, out = "sim-out", log;
+    std::string world, config_file, out = "sim-out", log, kitti_out;
     double duration = 0;
     std::uint64_t seed = 0;
     bool streams = false;
@@ -51,6 +52,10 @@ void addSimCommand(CLI::App& app) {
   cmd->add_flag("--streams", o->streams, "also run every sensor stream and report counts and speed");
   cmd->add_option("--log", o->log, "record every sensor stream to this field log (LIDAR as raw packets; config `log`)")
       ->type_name("FILE.mcap");
+  cmd->add_option("--kitti-out", o->kitti_out,
+                  "also write the LIDAR survey as a KITTI odometry sequence (velodyne/, times.txt, calib.txt, "
+                  "poses.txt) to this folder, for `run --kitti`")
+      ->type_name("DIR");
   cmd->callback([o, cmd] {
     Config config;
     if (!o->config_file.empty()) {
@@ -79,6 +84,9 @@ void addSimCommand(CLI::App& app) {
         if (stats.stopped) throw CommandFailure("sim --log: the field log is incomplete: " + stats.stop_reason, kLogIncomplete);
       }
       if (o->streams && o->log.empty()) runStreams(s);
+      if (!o->kitti_out.empty())
+        std::cout << "sim: " << writeKittiSequence(config.sim, o->kitti_out) << " scans as a KITTI sequence in "
+                  << o->kitti_out << "\n";
     } catch (const CommandFailure&) {
       throw;
     } catch (const std::invalid_argument& e) {

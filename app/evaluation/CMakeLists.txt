@@ -1,3 +1,3 @@
 tslam_add_module(evaluation
-  SOURCES src/evaluation.cpp
+  SOURCES src/evaluation.cpp src/kitti_metric.cpp
   DEPENDS tslam::hal Eigen3::Eigen)

@@ -2,6 +2,10 @@ tslam_add_module(survey
   SOURCES
     src/survey.cpp
     src/carmen_survey.cpp
+    src/bag_survey.cpp
+    src/kitti_survey.cpp
+    src/lidar_odometry.cpp
+    src/scan_sequence.cpp
     src/field_log.cpp
     src/resume.cpp
     src/scan_poses.cpp

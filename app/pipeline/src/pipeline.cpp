@@ -34,6 +34,15 @@ Eigen::Isometry3d toIsometry(const ExtrinsicConfig& e) {
   return T;
 }
 
+ExtrinsicConfig toExtrinsic(const Eigen::Isometry3d& T_robot_sensor) {
+  const Eigen::Vector3d rpy_rad = geometry::rpyFromRotation(T_robot_sensor.linear());
+  const Eigen::Vector3d& t = T_robot_sensor.translation();
+  ExtrinsicConfig e;
+  e.xyz_m = {t.x(), t.y(), t.z()};
+  e.rpy_deg = {geometry::radToDeg(rpy_rad[0]), geometry::radToDeg(rpy_rad[1]), geometry::radToDeg(rpy_rad[2])};
+  return e;
+}
+
 namespace {
 
 // `pose` with its heading kept and its roll and pitch replaced by those of

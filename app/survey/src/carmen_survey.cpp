@@ -19,14 +19,6 @@ namespace {
 
 using geometry::kRadToDeg;
 
-ExtrinsicConfig toExtrinsic(const Eigen::Isometry3d& T) {
-  const Eigen::Vector3d ypr = T.linear().eulerAngles(2, 1, 0);  // R = Rz(yaw) Ry(pitch) Rx(roll)
-  ExtrinsicConfig e;
-  e.xyz_m = {T.translation().x(), T.translation().y(), T.translation().z()};
-  e.rpy_deg = {ypr[2] * kRadToDeg, ypr[1] * kRadToDeg, ypr[0] * kRadToDeg};
-  return e;
-}
-
 // The log's odometry at a time: the scan line's own (FLASER odom_x/y/theta,
 // ROBOTLASER robot pose), else ODOM lines interpolated, else the nearest one.
 Eigen::Isometry3d odometryAt(const hal::carmen::LogContents& log, const hal::carmen::LaserRecord& record) {

@@ -7,14 +7,24 @@
 namespace tslam::hal::log {
 
 namespace {
+// Never empty: a cursor over no channels would read them all. A log with no
+// tunnelslam sensor channel is refused, naming what it has instead.
 std::set<std::uint16_t> sensorChannels(const McapReader& reader, std::map<std::uint16_t, std::size_t>& kinds) {
   std::set<std::uint16_t> ids;
+  bool cdr = false;
+  std::string topics;
   for (const auto& [id, channel] : reader.channels()) {
     if (const auto kind = sensorKindOf(channel)) {
       kinds[id] = *kind;
       ids.insert(id);
     }
+    cdr = cdr || channel.message_encoding == "cdr";
+    topics += (topics.empty() ? "" : ", ") + channel.topic + " (" + channel.message_encoding + ")";
   }
+  if (ids.empty())
+    throw LogError(reader.path().string() + ": no tunnelslam sensor channel (it has: " +
+                   (topics.empty() ? std::string("no channels") : topics) + ")" +
+                   (cdr ? "; a ROS 2 bag runs with `tunnelslam run --bag " + reader.path().string() + "`" : ""));
   return ids;
 }
 }  // namespace

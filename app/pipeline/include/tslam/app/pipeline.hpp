@@ -208,6 +208,8 @@ class Pipeline {
 
 // T_robot_sensor from a configured extrinsic (degrees, Z-Y-X).
 Eigen::Isometry3d toIsometry(const ExtrinsicConfig& extrinsic);
+// A mounting as a configured extrinsic: the inverse of toIsometry.
+ExtrinsicConfig toExtrinsic(const Eigen::Isometry3d& T_robot_sensor);
 
 // A keyframe's gravity prior: the EKF's roll and pitch (from its covariance,
 // at least sigma_floor_rad) about the vertex's own heading; no information on
