@@ -42,6 +42,7 @@ target_sources(tslam_hal PRIVATE
 target_sources(tslam_hal PRIVATE
   src/ros2/cdr.cpp
   src/ros2/ros2_messages.cpp
+  src/ros2/ros2_write.cpp
   src/ros2/point_cloud2.cpp
   src/ros2/bag_layout.cpp
   src/ros2/bag_source.cpp)

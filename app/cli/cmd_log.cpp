@@ -164,7 +164,6 @@ struct CloudExport {
 };
 
 void exportClouds(const lg::McapReader& reader, const lg::Channel& channel, CloudExport& out) {
-  const auto kind = lg::sensorKindOf(channel);
   const std::string where = reader.path().string() + ": " + channel.topic;
   hal::codec::vlp16::ScanAssembler assembler;
   lg::MessageCursor cursor(reader, {channel.id});
@@ -173,7 +172,7 @@ void exportClouds(const lg::McapReader& reader, const lg::Channel& channel, Clou
     if (!m) break;
     const hal::Time stamp = hal::timeFromNanoseconds(static_cast<std::int64_t>(m->log_time));
     const hal::SensorMessage message =
-        lg::decodeMessage(*kind, m->data, stamp, where + " #" + std::to_string(m->sequence));
+        lg::decodeMessage(channel, m->data, stamp, where + " #" + std::to_string(m->sequence));
     if (const auto* scan = std::get_if<hal::LidarScan>(&message)) {
       out.write(scan->stamp, scanCloud(*scan, out.dropped_points));
     } else if (const auto* packet = std::get_if<hal::LidarPacket>(&message)) {

@@ -1,6 +1,10 @@
 // Reads a tunnelslam field log with the official MCAP TypeScript library
 // (@mcap/core, decompression from @mcap/support) and compares it with the
-// manifest the C++ test wrote. Prints "mcap-check: ok" or every mismatch.
+// manifest the C++ test wrote; every message is decoded from its channel's
+// embedded schema alone (JSON Schema, or ros2msg + CDR through
+// @foxglove/rosmsg and @foxglove/rosmsg2-serialization, as Foxglove does),
+// and our ros2msg definitions are checked against the published ROS 2 ones
+// (@foxglove/rosmsg-msgs-common). Prints "mcap-check: ok" or every mismatch.
 // Usage: node check_mcap.mjs NPM_PREFIX FILE.mcap MANIFEST.json
 import fs from "node:fs";
 import { createRequire } from "node:module";
@@ -10,6 +14,9 @@ const [modules, file, manifestFile] = process.argv.slice(2);
 const require = createRequire(path.join(path.resolve(modules), "node_modules", "resolve-from-here.js"));
 const { McapIndexedReader, McapStreamReader } = require("@mcap/core");
 const { loadDecompressHandlers } = require("@mcap/support");
+const { parse } = require("@foxglove/rosmsg");
+const { MessageReader } = require("@foxglove/rosmsg2-serialization");
+const { ros2humble } = require("@foxglove/rosmsg-msgs-common");
 
 const bytes = new Uint8Array(fs.readFileSync(file));
 const manifest = JSON.parse(fs.readFileSync(manifestFile, "utf8"));
@@ -33,6 +40,36 @@ expect("statistics.messageCount", reader.statistics.messageCount, manifest.messa
 expect("statistics.messageStartTime", reader.statistics.messageStartTime, manifest.start_time);
 expect("statistics.messageEndTime", reader.statistics.messageEndTime, manifest.end_time);
 const topicOf = new Map();
+const decoderOf = new Map();  // channel id -> (bytes) => decoded message
+
+// A ros2msg schema's top-level fields as "type name" lines, for comparison.
+const fieldsOf = (definitions) => definitions[0].definitions.filter((d) => !d.isConstant)
+  .map((d) => `${d.type}${d.isArray ? `[${d.arrayLength ?? ""}]` : ""} ${d.name}`).join("; ");
+function schemaDecoder(topic, schema, encoding) {
+  const text = new TextDecoder().decode(schema.data);
+  if (schema.encoding === "jsonschema" && encoding === "json") {
+    JSON.parse(text);
+    return (bytes) => JSON.parse(new TextDecoder().decode(bytes));
+  }
+  if (schema.encoding === "ros2msg" && encoding === "cdr") {
+    const definitions = parse(text, { ros2: true });
+    const published = ros2humble[schema.name.replace("/msg/", "/")];
+    if (published) {
+      const ours = fieldsOf(definitions);
+      const theirs = fieldsOf([published]);
+      if (ours !== theirs) problems.push(`${topic}: ${schema.name} fields "${ours}", published "${theirs}"`);
+    }
+    const reader = new MessageReader(definitions);
+    return (bytes) => reader.readMessage(bytes);
+  }
+  problems.push(`${topic}: schema encoding ${schema.encoding} / message encoding ${encoding} is not decodable`);
+  return null;
+}
+// A decoded message's own stamp (header.stamp, or stamp), in ns, if it has one.
+const stampOf = (msg) => {
+  const t = msg?.header?.stamp ?? msg?.stamp;
+  return t && t.sec !== undefined && t.nanosec !== undefined ? BigInt(t.sec) * 1000000000n + BigInt(t.nanosec) : null;
+};
 for (const want of manifest.channels) {
   const channel = [...reader.channelsById.values()].find((c) => c.topic === want.topic);
   if (!channel) { problems.push(`channel ${want.topic} missing`); continue; }
@@ -42,9 +79,10 @@ for (const want of manifest.channels) {
   expect(`${want.topic} schema name`, schema?.name, want.schema_name);
   expect(`${want.topic} schema encoding`, schema?.encoding, want.schema_encoding);
   expect(`${want.topic} count`, reader.statistics.channelMessageCounts.get(channel.id), want.count);
-  if (schema?.encoding === "jsonschema") {
-    try { JSON.parse(new TextDecoder().decode(schema.data)); } catch (e) { problems.push(`${want.topic} schema: ${e}`); }
-  }
+  try {
+    const decode = schema && schemaDecoder(want.topic, schema, channel.messageEncoding);
+    if (decode) decoderOf.set(channel.id, decode);
+  } catch (e) { problems.push(`${want.topic} schema: ${e}`); }
 }
 
 // Every message's contents, in log-time order, chunk CRCs validated.
@@ -62,6 +100,15 @@ for await (const m of reader.readMessages({ validateCrcs: true })) {
   expect(`${key(got)} data`, Buffer.from(m.data).toString("base64"), want.data_b64);
   if (want.json !== undefined)
     expect(`${key(got)} json`, JSON.stringify(JSON.parse(Buffer.from(m.data))), JSON.stringify(JSON.parse(want.json)));
+  const decode = decoderOf.get(m.channelId);
+  if (decode) {
+    try {
+      const msg = decode(m.data);
+      const stamp = stampOf(msg);
+      if (stamp !== null && want.stamped) expect(`${key(got)} decoded stamp`, stamp, want.log_time);
+      if (want.width !== undefined) expect(`${key(got)} decoded width`, msg.width ?? msg.rgb?.width, want.width);
+    } catch (e) { problems.push(`${key(got)}: not decodable from its schema: ${e}`); }
+  }
   ++seen;
 }
 expect("messages read", seen, manifest.messages.length);

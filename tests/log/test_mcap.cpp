@@ -1,5 +1,8 @@
 // The MCAP writer and reader, and the message encodings, against each other.
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <limits>
 #include <fstream>
 
 #include "log_samples.hpp"
@@ -92,7 +95,84 @@ TEST_CASE("undecodable message data is a LogError naming where, never a crash") 
   }
   const auto scan = encodeMessage(everyMessageType(0)[2]);
   const std::vector<std::uint8_t> short_scan(scan.begin(), scan.end() - 1);
-  CHECK_THROWS_WITH(decodeMessage(2, short_scan, Time{}, "s"), Catch::Contains("point count"));
+  CHECK_THROWS_WITH(decodeMessage(2, short_scan, Time{}, "s"),
+                    Catch::Contains("s: bad sensor_msgs/msg/PointCloud2") && Catch::Contains("is_dense"));
+}
+
+// The binary layouts logs had before LIDAR and camera became ROS 2 messages.
+std::vector<std::uint8_t> legacyScan(const LidarScan& scan) {
+  std::vector<std::uint8_t> out(4);
+  const auto count = static_cast<std::uint32_t>(scan.points.size());
+  std::memcpy(out.data(), &count, 4);
+  for (const LidarPoint& p : scan.points) {
+    std::uint8_t point[22];
+    const float xyzi[4] = {p.x, p.y, p.z, p.intensity};
+    std::memcpy(point, xyzi, 16);
+    std::memcpy(point + 16, &p.ring, 2);
+    std::memcpy(point + 18, &p.time_offset_s, 4);
+    out.insert(out.end(), point, point + 22);
+  }
+  return out;
+}
+
+std::vector<std::uint8_t> legacyFrame(const RgbdFrame& f) {
+  std::vector<std::uint8_t> out;
+  const auto put = [&out](const auto& v) {
+    const auto* b = reinterpret_cast<const std::uint8_t*>(&v);
+    out.insert(out.end(), b, b + sizeof v);
+  };
+  const CameraIntrinsics& k = f.intrinsics;
+  put(std::int32_t{k.width});
+  put(std::int32_t{k.height});
+  for (const double v : {k.fx, k.fy, k.cx, k.cy, k.depth_scale_m}) put(v);
+  put(static_cast<std::uint32_t>(f.rgb.size()));
+  put(static_cast<std::uint32_t>(f.depth.size()));
+  out.insert(out.end(), f.rgb.begin(), f.rgb.end());
+  const auto* depth = reinterpret_cast<const std::uint8_t*>(f.depth.data());
+  out.insert(out.end(), depth, depth + 2 * f.depth.size());
+  return out;
+}
+
+TEST_CASE("logs from before the ROS 2 encodings still decode: binary scans, packets and frames") {
+  const auto messages = everyMessageType(3);
+  const auto& scan = std::get<LidarScan>(messages[2]);
+  const auto& packet = std::get<LidarPacket>(messages[3]);
+  const auto& frame = std::get<RgbdFrame>(messages[4]);
+  const Channel lidar{1, 1, "/lidar", kBinaryEncoding, {}}, packets{2, 2, "/lidar_packets", kBinaryEncoding, {}},
+      camera{3, 3, "/camera", kBinaryEncoding, {}};
+  for (const Channel* c : {&lidar, &packets, &camera}) CHECK(sensorKindOf(*c));
+  const auto back_scan = std::get<LidarScan>(decodeMessage(lidar, legacyScan(scan), scan.stamp, "old.mcap"));
+  REQUIRE(back_scan.points.size() == scan.points.size());
+  CHECK(back_scan.points.back().time_offset_s == scan.points.back().time_offset_s);
+  CHECK(std::get<LidarPacket>(decodeMessage(packets, packet.bytes, packet.stamp, "old.mcap")).bytes == packet.bytes);
+  const auto back_frame = std::get<RgbdFrame>(decodeMessage(camera, legacyFrame(frame), frame.stamp, "old.mcap"));
+  CHECK(back_frame.depth == frame.depth);
+  CHECK(back_frame.rgb == frame.rgb);
+  CHECK_THROWS_WITH(decodeMessage(Channel{4, 4, "/other", kBinaryEncoding, {}}, packet.bytes, Time{}, "old.mcap"),
+                    Catch::Contains("old.mcap: /other (x-tslam-binary) is no sensor stream"));
+}
+
+TEST_CASE("the ROS 2 encodings keep every point, the camera's images and intrinsics exactly") {
+  const auto messages = everyMessageType(5);
+  LidarScan scan = std::get<LidarScan>(messages[2]);
+  scan.points.front().x = std::numeric_limits<float>::quiet_NaN();  // a sensor's no-return, kept as given
+  const auto back = std::get<LidarScan>(decodeMessage(2, encodeMessage(scan), scan.stamp, "t"));
+  REQUIRE(back.points.size() == scan.points.size());
+  CHECK(std::isnan(back.points.front().x));
+  for (std::size_t i = 1; i < scan.points.size(); ++i) {
+    CHECK(back.points[i].y == scan.points[i].y);
+    CHECK(back.points[i].ring == scan.points[i].ring);
+    CHECK(back.points[i].time_offset_s == scan.points[i].time_offset_s);
+  }
+  const auto& frame = std::get<RgbdFrame>(messages[4]);
+  const auto f = std::get<RgbdFrame>(decodeMessage(4, encodeMessage(frame), frame.stamp, "t"));
+  CHECK(f.rgb == frame.rgb);
+  CHECK(f.depth == frame.depth);
+  CHECK(f.intrinsics.fx == frame.intrinsics.fx);
+  CHECK(f.intrinsics.cy == frame.intrinsics.cy);
+  LidarPacket odd = std::get<LidarPacket>(messages[3]);
+  odd.bytes.resize(100);
+  CHECK_THROWS_WITH(encodeMessage(odd), Catch::Contains("100 bytes"));
 }
 
 TEST_CASE("writer and reader agree on records, statistics and indexes for every compression") {
@@ -105,7 +185,10 @@ TEST_CASE("writer and reader agree on records, statistics and indexes for every 
     CHECK(reader.channels().size() == kSensorKinds);
     CHECK(reader.schemas().size() == kSensorKinds);
     CHECK(reader.channelByTopic("/imu")->metadata.at("k") == "1");
-    CHECK(reader.schemas().at(reader.channelByTopic("/lidar")->schema_id).encoding == kLayoutSchemaEncoding);
+    const Schema& lidar = reader.schemas().at(reader.channelByTopic("/lidar")->schema_id);
+    CHECK(lidar.name == "sensor_msgs/msg/PointCloud2");
+    CHECK(lidar.encoding == "ros2msg");
+    CHECK(reader.channelByTopic("/lidar")->message_encoding == "cdr");
     const Statistics& s = reader.statistics();
     CHECK(s.message_count == written.size());
     CHECK(s.chunk_count == reader.chunkIndexes().size());

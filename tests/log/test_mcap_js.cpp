@@ -8,6 +8,7 @@
 #include "log_samples.hpp"
 #include "test_support.hpp"
 #include "tslam/hal/log/mcap_reader.hpp"
+#include "tslam/hal/log/message_codec.hpp"
 #include "tslam/hal/log/recorder.hpp"
 
 using namespace tslam::hal;
@@ -33,10 +34,11 @@ bool have(const char* tool) { return std::system((std::string(tool) + " --versio
 
 // Installs the two packages once per build folder; false when npm cannot.
 bool installMcapPackages(const std::string& prefix) {
-  if (std::filesystem::exists(prefix + "/node_modules/@mcap/support/package.json")) return true;
+  if (std::filesystem::exists(prefix + "/node_modules/@foxglove/rosmsg-msgs-common/package.json")) return true;
   const std::string cmd = "npm install --prefix '" + prefix +
-                          "' --no-audit --no-fund --loglevel=error @mcap/core@2 @mcap/support@1 >'" + prefix +
-                          ".log' 2>&1";
+                          "' --no-audit --no-fund --loglevel=error @mcap/core@2 @mcap/support@1 @foxglove/rosmsg@5 "
+                          "@foxglove/rosmsg2-serialization@3 @foxglove/rosmsg-msgs-common@3 >'" +
+                          prefix + ".log' 2>&1";
   std::filesystem::create_directories(prefix);
   return std::system(cmd.c_str()) == 0;
 }
@@ -66,6 +68,13 @@ nlohmann::json manifestOf(const std::filesystem::path& path) {
                          {"log_time", std::to_string(m->log_time)},
                          {"data_b64", base64(m->data)}};
     if (c.message_encoding == "json") entry["json"] = nlohmann::json::parse(m->data).dump();
+    // What a viewer must see after decoding the message from its schema alone.
+    if (const auto kind = sensorKindOf(c)) {
+      const SensorMessage decoded = decodeMessage(c, m->data, timeFromNanoseconds(static_cast<std::int64_t>(m->log_time)), "t");
+      entry["stamped"] = true;
+      if (const auto* scan = std::get_if<LidarScan>(&decoded)) entry["width"] = scan->points.size();
+      if (const auto* frame = std::get_if<RgbdFrame>(&decoded)) entry["width"] = frame->intrinsics.width;
+    }
     manifest["messages"].push_back(entry);
   }
   return manifest;
@@ -73,7 +82,7 @@ nlohmann::json manifestOf(const std::filesystem::path& path) {
 
 }  // namespace
 
-TEST_CASE("the official @mcap/core reader reads our logs: counts, channels, schemas, times, contents") {
+TEST_CASE("the official @mcap/core reader reads our logs and decodes every channel from its embedded schema") {
   if (!have("node") || !have("npm"))
     TSLAM_SKIP("node or npm not installed: the independent MCAP reader check needs them");
   const std::string prefix = TSLAM_LOG_NPM_DIR;

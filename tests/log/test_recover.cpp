@@ -57,7 +57,9 @@ void checkContents(const std::filesystem::path& path) {
     const std::string& topic = reader.channels().at(m->channel_id).topic;
     const int i = static_cast<int>(m->sequence);
     if (topic == "/imu") REQUIRE(m->data == encodeMessage(tslam::test::sampleImu(i)));
-    if (topic == "/lidar_packets") REQUIRE(m->data == tslam::test::samplePacket(i).bytes);
+    if (topic == "/lidar_packets")  // written raw by writeLog, as CDR by the Recorder
+      REQUIRE(std::get<LidarPacket>(decodeMessage(reader.channels().at(m->channel_id), m->data, Time{}, "t")).bytes ==
+              tslam::test::samplePacket(i).bytes);
   }
 }
 

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "mcap_io.hpp"
+#include "tslam/hal/ros2/ros2_messages.hpp"
+#include "tslam/hal/ros2/ros2_write.hpp"
 
 namespace tslam::hal::log {
 
@@ -84,9 +86,6 @@ ChannelSpec jsonSpec(std::string topic, std::string name, const json& properties
   return jsonChannelSpec(std::move(topic), std::move(name), schema.dump(2));
 }
 
-ChannelSpec binarySpec(std::string topic, std::string name, std::string layout) {
-  return {std::move(topic), kBinaryEncoding, Schema{0, std::move(name), kLayoutSchemaEncoding, std::move(layout)}};
-}
 
 ChannelSpec specOf(std::type_identity<EncoderTicks>) {
   return jsonSpec("/encoders", "tslam.EncoderTicks",
@@ -101,20 +100,23 @@ ChannelSpec specOf(std::type_identity<ImuSample>) {
                    {"angular_velocity_rad_s", vec3Schema("rad/s, IMU frame")},
                    {"linear_acceleration_m_s2", vec3Schema("m/s^2 specific force, IMU frame")}});
 }
-ChannelSpec specOf(std::type_identity<LidarScan>) {
-  return binarySpec("/lidar", "tslam.LidarScan",
-                    "uint32 point_count; then point_count times {float32 x, y, z, intensity; uint16 ring; "
-                    "float32 time_offset_s} packed (22 bytes), little-endian, sensor frame, metres");
+ChannelSpec ros2Spec(std::string topic, const char* type) {
+  return {std::move(topic), ros2::kCdrEncoding,
+          Schema{0, type, ros2::kRos2MsgSchemaEncoding, ros2::messageDefinition(type)}};
 }
-ChannelSpec specOf(std::type_identity<LidarPacket>) {
-  return binarySpec("/lidar_packets", "tslam.LidarPacket",
-                    "the datagram payload exactly as received from the sensor (VLP-16: 1206 bytes)");
-}
-ChannelSpec specOf(std::type_identity<RgbdFrame>) {
-  return binarySpec("/camera", "tslam.RgbdFrame",
-                    "int32 width, height; float64 fx, fy, cx, cy, depth_scale_m; uint32 rgb_bytes; "
-                    "uint32 depth_count; uint8 rgb[rgb_bytes] (RGB8 row-major); uint16 depth[depth_count] "
-                    "(row-major, 0 = no return), little-endian");
+
+// LIDAR and camera as ROS 2 messages, which viewers decode from their schema.
+ChannelSpec specOf(std::type_identity<LidarScan>) { return ros2Spec("/lidar", ros2::kPointCloud2Type); }
+ChannelSpec specOf(std::type_identity<LidarPacket>) { return ros2Spec("/lidar_packets", ros2::kVelodynePacketType); }
+ChannelSpec specOf(std::type_identity<RgbdFrame>) { return ros2Spec("/camera", ros2::kRgbdType); }
+
+// Logs written before the ROS 2 encodings: the same topics in our binary layouts.
+const std::size_t kLidarScanKind = SensorMessage(LidarScan{}).index();
+const std::size_t kLidarPacketKind = SensorMessage(LidarPacket{}).index();
+const std::size_t kRgbdFrameKind = SensorMessage(RgbdFrame{}).index();
+bool isLegacyBinary(std::size_t kind, const Channel& channel) {
+  return (kind == kLidarScanKind || kind == kLidarPacketKind || kind == kRgbdFrameKind) &&
+         channel.message_encoding == kBinaryEncoding && channel.topic == sensorChannelSpec(kind).topic;
 }
 ChannelSpec specOf(std::type_identity<RadiationReading>) {
   return jsonSpec("/radiation", "tslam.RadiationReading",
@@ -166,35 +168,15 @@ struct Encode {
                      {"angular_velocity_rad_s", vec3Json(m.angular_velocity_rad_s)},
                      {"linear_acceleration_m_s2", vec3Json(m.linear_acceleration_m_s2)}});
   }
-  std::vector<std::uint8_t> operator()(const LidarScan& m) const {
-    std::vector<std::uint8_t> out;
-    out.reserve(4 + kPointBytes * m.points.size());
-    detail::ByteWriter w(out);
-    w.put(static_cast<std::uint32_t>(m.points.size()));
-    for (const LidarPoint& p : m.points) {
-      w.put(p.x);
-      w.put(p.y);
-      w.put(p.z);
-      w.put(p.intensity);
-      w.put(p.ring);
-      w.put(p.time_offset_s);
-    }
-    return out;
+  std::vector<std::uint8_t> operator()(const LidarScan& m) const { return ros2::encodePointCloud2(m, "lidar"); }
+  std::vector<std::uint8_t> operator()(const LidarPacket& m) const {
+    if (m.bytes.size() != ros2::kVelodynePacketBytes)
+      throw LogError("LIDAR packet of " + std::to_string(m.bytes.size()) + " bytes: the log holds VLP-16 datagrams (1206)");
+    return ros2::encodeVelodynePacket(m);
   }
-  std::vector<std::uint8_t> operator()(const LidarPacket& m) const { return m.bytes; }
   std::vector<std::uint8_t> operator()(const RgbdFrame& m) const {
-    std::vector<std::uint8_t> out;
-    out.reserve(56 + m.rgb.size() + 2 * m.depth.size());
-    detail::ByteWriter w(out);
-    const CameraIntrinsics& k = m.intrinsics;
-    w.put(static_cast<std::int32_t>(k.width));
-    w.put(static_cast<std::int32_t>(k.height));
-    for (const double v : {k.fx, k.fy, k.cx, k.cy, k.depth_scale_m}) w.put(v);
-    w.put(static_cast<std::uint32_t>(m.rgb.size()));
-    w.put(static_cast<std::uint32_t>(m.depth.size()));
-    w.bytes(m.rgb);
-    w.bytes({reinterpret_cast<const std::uint8_t*>(m.depth.data()), 2 * m.depth.size()});
-    return out;
+    if (!m.valid()) throw LogError("RGB-D frame with image sizes that do not match its intrinsics");
+    return ros2::encodeRgbd(m, "camera");
   }
   std::vector<std::uint8_t> operator()(const RadiationReading& m) const {
     return dumpJson({{"stamp", stampJson(m.stamp)},
@@ -294,6 +276,8 @@ std::optional<std::size_t> sensorKindOf(const Channel& channel) {
     const ChannelSpec& spec = sensorChannelSpec(i);
     if (spec.topic == channel.topic && spec.message_encoding == channel.message_encoding) return i;
   }
+  for (const std::size_t kind : {kLidarScanKind, kLidarPacketKind, kRgbdFrameKind})
+    if (isLegacyBinary(kind, channel)) return kind;
   return std::nullopt;
 }
 
@@ -301,25 +285,43 @@ std::vector<std::uint8_t> encodeMessage(const SensorMessage& message) { return s
 
 namespace {
 
-LidarScan fromBinary(std::type_identity<LidarScan>, detail::ByteReader& r, Time stamp) { return decodeScan(r, stamp); }
-LidarPacket fromBinary(std::type_identity<LidarPacket>, detail::ByteReader& r, Time stamp) {
-  const auto bytes = r.rest();
-  return {stamp, {bytes.begin(), bytes.end()}};
+
+// The ROS 2 messages back as ours, stamped with the record's log_time (which
+// the recorder set to the message stamp).
+LidarScan fromCdr(std::type_identity<LidarScan>, std::span<const std::uint8_t> data, Time stamp) {
+  const ros2::PointCloud2 cloud = ros2::decodePointCloud2(data);
+  std::optional<LidarScan> ours = ros2::scanInOurLayout(cloud);
+  LidarScan scan = ours ? std::move(*ours) : ros2::toLidarScan(cloud).scan;
+  scan.stamp = stamp;
+  return scan;
 }
-RgbdFrame fromBinary(std::type_identity<RgbdFrame>, detail::ByteReader& r, Time stamp) { return decodeFrame(r, stamp); }
+LidarPacket fromCdr(std::type_identity<LidarPacket>, std::span<const std::uint8_t> data, Time stamp) {
+  LidarPacket packet = ros2::decodeVelodynePacket(data);
+  packet.stamp = stamp;
+  return packet;
+}
+RgbdFrame fromCdr(std::type_identity<RgbdFrame>, std::span<const std::uint8_t> data, Time stamp) {
+  const ros2::RgbdMsg m = ros2::decodeRgbd(data);
+  RgbdFrame frame = ros2::toRgbdFrame(m.rgb_info, m.rgb, m.depth);
+  frame.stamp = stamp;
+  return frame;
+}
 
 template <class T>
 SensorMessage decodeAs(std::span<const std::uint8_t> data, Time stamp, const std::string& where) {
   const ChannelSpec& spec = sensorChannelSpec(SensorMessage(T{}).index());
-  if constexpr (requires(const json& j) { fromJson(std::type_identity<T>{}, j, stamp); }) {
+  if constexpr (requires { fromCdr(std::type_identity<T>{}, data, stamp); }) {
+    try {
+      return fromCdr(std::type_identity<T>{}, data, stamp);
+    } catch (const ros2::CdrError& e) {
+      throw LogError(where + ": bad " + spec.schema.name + ": " + e.what());
+    }
+  } else {
     try {
       return fromJson(std::type_identity<T>{}, json::parse(data.begin(), data.end()), stamp);
     } catch (const std::exception& e) {
       throw LogError(where + ": bad " + spec.schema.name + " JSON: " + e.what());
     }
-  } else {
-    detail::ByteReader r(data, where + ": bad " + spec.schema.name);
-    return fromBinary(std::type_identity<T>{}, r, stamp);
   }
 }
 
@@ -337,6 +339,17 @@ SensorMessage decodeMessage(std::size_t variant_index, std::span<const std::uint
                             const std::string& where) {
   if (variant_index >= kSensorKinds) throw LogError(where + ": no sensor stream " + std::to_string(variant_index));
   return decodeIndex(variant_index, data, stamp, where, std::make_index_sequence<kSensorKinds>{});
+}
+
+SensorMessage decodeMessage(const Channel& channel, std::span<const std::uint8_t> data, Time stamp,
+                            const std::string& where) {
+  const auto kind = sensorKindOf(channel);
+  if (!kind) throw LogError(where + ": " + channel.topic + " (" + channel.message_encoding + ") is no sensor stream");
+  if (!isLegacyBinary(*kind, channel)) return decodeMessage(*kind, data, stamp, where);
+  if (*kind == kLidarPacketKind) return LidarPacket{stamp, {data.begin(), data.end()}};
+  detail::ByteReader r(data, where + ": bad " + (*kind == kLidarScanKind ? "tslam.LidarScan" : "tslam.RgbdFrame"));
+  if (*kind == kLidarScanKind) return decodeScan(r, stamp);
+  return decodeFrame(r, stamp);
 }
 
 ChannelSpec jsonChannelSpec(std::string topic, std::string schema_name, std::string json_schema) {

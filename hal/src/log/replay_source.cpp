@@ -82,13 +82,13 @@ std::optional<SensorMessage> ReplaySource::readDecoded() {
   for (;;) {
     std::optional<Message> m = cursor_.next();
     if (!m) break;
-    const std::size_t kind = kind_of_channel_.at(m->channel_id);
-    const std::string& topic = reader_.channels().at(m->channel_id).topic;
+    const Channel& channel = reader_.channels().at(m->channel_id);
+    const std::string& topic = channel.topic;
     Health& h = health_[topic.substr(1)];
     const Time stamp = timeFromNanoseconds(static_cast<std::int64_t>(m->log_time));
     try {
       SensorMessage message = decodeMessage(
-          kind, m->data, stamp, reader_.path().string() + ": " + topic + " #" + std::to_string(m->sequence));
+          channel, m->data, stamp, reader_.path().string() + ": " + topic + " #" + std::to_string(m->sequence));
       ++h.messages;
       h.last_data = stamp;
       return message;

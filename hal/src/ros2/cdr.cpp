@@ -1,5 +1,8 @@
 #include "tslam/hal/ros2/cdr.hpp"
 
+#include <bit>
+#include <cstdint>
+
 namespace tslam::hal::ros2 {
 
 namespace {
@@ -59,6 +62,31 @@ std::span<const std::uint8_t> CdrReader::readByteSequence(const char* field) {
   const auto view = bytes_.subspan(at_, n);
   at_ += n;
   return view;
+}
+
+static_assert(std::endian::native == std::endian::little, "CdrWriter writes CDR_LE by copying host values");
+
+CdrWriter::CdrWriter() : bytes_{0x00, 0x01, 0x00, 0x00} {}
+
+void CdrWriter::align(std::size_t size) {
+  const std::size_t from_origin = bytes_.size() - kHeaderBytes;
+  bytes_.resize(bytes_.size() + (size - from_origin % size) % size, 0);
+}
+
+void CdrWriter::writeString(const std::string& value) {
+  write<std::uint32_t>(static_cast<std::uint32_t>(value.size() + 1));
+  bytes_.insert(bytes_.end(), value.begin(), value.end());
+  bytes_.push_back(0);
+}
+
+void CdrWriter::writeSequenceLength(std::size_t n) {
+  if (n > UINT32_MAX) throw CdrError("CDR sequence of " + std::to_string(n) + " elements: more than 2^32 - 1");
+  write<std::uint32_t>(static_cast<std::uint32_t>(n));
+}
+
+void CdrWriter::writeByteSequence(std::span<const std::uint8_t> bytes) {
+  writeSequenceLength(bytes.size());
+  bytes_.insert(bytes_.end(), bytes.begin(), bytes.end());
 }
 
 }  // namespace tslam::hal::ros2

@@ -1,6 +1,8 @@
 #include "tslam/hal/ros2/ros2_messages.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace tslam::hal::ros2 {
 
@@ -34,6 +36,51 @@ Eigen::Quaterniond readQuaternion(CdrReader& r, const char* field) {
 
 void skipDoubles(CdrReader& r, int n, const char* field) {
   for (int i = 0; i < n; ++i) r.read<double>(field);
+}
+
+ImageMsg readImage(CdrReader& r) {
+  ImageMsg m;
+  m.header = readHeader(r);
+  m.height = r.read<std::uint32_t>("image.height");
+  m.width = r.read<std::uint32_t>("image.width");
+  m.encoding = r.readString("image.encoding");
+  m.is_bigendian = r.read<std::uint8_t>("image.is_bigendian") != 0;
+  m.step = r.read<std::uint32_t>("image.step");
+  const auto data = r.readByteSequence("image.data");
+  m.data.assign(data.begin(), data.end());
+  return m;
+}
+
+CameraInfoMsg readCameraInfo(CdrReader& r) {
+  CameraInfoMsg m;
+  m.header = readHeader(r);
+  m.height = r.read<std::uint32_t>("camera_info.height");
+  m.width = r.read<std::uint32_t>("camera_info.width");
+  m.distortion_model = r.readString("camera_info.distortion_model");
+  m.d = r.readSequence<double>("camera_info.d");
+  r.readArray("camera_info.k", m.k);
+  skipDoubles(r, 9 + 12, "camera_info.r, p");
+  r.read<std::uint32_t>("camera_info.binning_x");
+  r.read<std::uint32_t>("camera_info.binning_y");
+  for (int i = 0; i < 4; ++i) r.read<std::uint32_t>("camera_info.roi");
+  r.readBool("camera_info.roi.do_rectify");
+  return m;
+}
+
+// Row `row` of an image with `row_bytes` meaningful bytes per row.
+std::span<const std::uint8_t> imageRow(const ImageMsg& image, std::uint32_t row, std::size_t row_bytes) {
+  return std::span(image.data).subspan(std::size_t{row} * image.step, row_bytes);
+}
+
+void requireImage(const ImageMsg& image, const CameraInfoMsg& info, std::size_t pixel_bytes, const char* what) {
+  if (image.width != info.width || image.height != info.height)
+    throw CdrError(std::string(what) + " image is " + std::to_string(image.width) + "x" +
+                   std::to_string(image.height) + ", its CameraInfo " + std::to_string(info.width) + "x" +
+                   std::to_string(info.height) + " (depth must be registered to colour)");
+  const std::size_t row_bytes = std::size_t{image.width} * pixel_bytes;
+  if (image.step < row_bytes || (image.height > 0 && image.data.size() < std::size_t{image.step} * image.height))
+    throw CdrError(std::string(what) + " image data shorter than its step * height");
+  if (image.is_bigendian && pixel_bytes > 1) throw CdrError(std::string(what) + " image is big-endian");
 }
 
 }  // namespace
@@ -138,6 +185,54 @@ std::vector<TransformStamped> decodeTfMessage(std::span<const std::uint8_t> cdr)
     out.push_back(std::move(t));
   }
   return out;
+}
+
+RgbdMsg decodeRgbd(std::span<const std::uint8_t> cdr) {
+  CdrReader r(cdr);
+  RgbdMsg m;
+  m.header = readHeader(r);
+  m.rgb_info = readCameraInfo(r);
+  readCameraInfo(r);  // depth_camera_info: the depth is registered to colour
+  m.rgb = readImage(r);
+  m.depth = readImage(r);
+  return m;
+}
+
+RgbdFrame toRgbdFrame(const CameraInfoMsg& info, const ImageMsg& rgb, const ImageMsg& depth) {
+  const bool bgr = rgb.encoding == "bgr8";
+  if (rgb.encoding != "rgb8" && !bgr) throw CdrError("colour image encoding " + rgb.encoding + " (rgb8 or bgr8 read)");
+  const bool metres = depth.encoding == "32FC1";
+  if (depth.encoding != "16UC1" && depth.encoding != "mono16" && !metres)
+    throw CdrError("depth image encoding " + depth.encoding + " (16UC1 in mm or 32FC1 in m read)");
+  requireImage(rgb, info, 3, "colour");
+  requireImage(depth, info, metres ? 4 : 2, "depth");
+  if (!(info.k[0] > 0 && info.k[4] > 0)) throw CdrError("CameraInfo K has no focal length");
+  RgbdFrame f;
+  f.stamp = rgb.header.stamp;
+  f.intrinsics = {static_cast<int>(info.width), static_cast<int>(info.height), info.k[0], info.k[4], info.k[2],
+                  info.k[5], 0.001};
+  const std::size_t w = info.width;
+  f.rgb.resize(3 * w * info.height);
+  f.depth.resize(w * info.height);
+  for (std::uint32_t y = 0; y < info.height; ++y) {
+    const auto colour = imageRow(rgb, y, 3 * w);
+    std::uint8_t* out = f.rgb.data() + 3 * w * y;
+    std::copy(colour.begin(), colour.end(), out);
+    if (bgr)
+      for (std::size_t x = 0; x < w; ++x) std::swap(out[3 * x], out[3 * x + 2]);
+    const auto range = imageRow(depth, y, (metres ? 4 : 2) * w);
+    for (std::size_t x = 0; x < w; ++x) {
+      if (metres) {
+        float z_m;
+        std::memcpy(&z_m, range.data() + 4 * x, 4);
+        f.depth[w * y + x] =
+            std::isfinite(z_m) && z_m > 0 ? static_cast<std::uint16_t>(std::min(65535.0f, std::round(z_m * 1000))) : 0;
+      } else {
+        std::memcpy(&f.depth[w * y + x], range.data() + 2 * x, 2);
+      }
+    }
+  }
+  return f;
 }
 
 LidarScan toLidarScan(const LaserScanMsg& s) {

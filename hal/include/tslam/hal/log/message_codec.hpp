@@ -1,9 +1,11 @@
 #pragma once
 // How each sensor message is stored in the field log (docs/formats.md):
 // small messages as JSON with a JSON Schema per channel (viewers such as
-// Foxglove plot them without our code), big ones (LIDAR scans and packets,
-// RGB-D frames) in compact little-endian binary layouts described by an
-// "x-tslam-layout" schema. The message stamp is the record's log_time.
+// Foxglove plot them without our code), LIDAR scans and RGB-D frames as ROS 2
+// messages in CDR with their ros2msg schema (sensor_msgs/msg/PointCloud2,
+// realsense2_camera_msgs/msg/RGBD), LIDAR packets as the sensor's own bytes.
+// Logs written before the ROS 2 encodings (scans and frames in our binary
+// layouts) still decode. The message stamp is the record's log_time.
 #include <Eigen/Geometry>
 #include <optional>
 #include <span>
@@ -17,8 +19,9 @@
 namespace tslam::hal::log {
 
 inline constexpr const char* kJsonEncoding = "json";
+// The encoding of LIDAR scans, packets and RGB-D frames in logs written before
+// they were ROS 2 messages (decodeMessage still reads them).
 inline constexpr const char* kBinaryEncoding = "x-tslam-binary";
-inline constexpr const char* kLayoutSchemaEncoding = "x-tslam-layout";
 
 // A channel and its schema as the recorder declares them.
 struct ChannelSpec {
@@ -34,8 +37,13 @@ const ChannelSpec& sensorChannelSpec(std::size_t variant_index);
 std::optional<std::size_t> sensorKindOf(const Channel& channel);
 
 std::vector<std::uint8_t> encodeMessage(const SensorMessage& message);
-// Throws LogError (prefixed by `where`) on data that does not fit the layout.
+// The inverse of encodeMessage. Throws LogError (prefixed by `where`) on data
+// that does not fit the layout.
 SensorMessage decodeMessage(std::size_t variant_index, std::span<const std::uint8_t> data, Time stamp,
+                            const std::string& where);
+// A record of a sensor channel in any encoding we have written (older logs
+// included); throws LogError for another channel or undecodable data.
+SensorMessage decodeMessage(const Channel& channel, std::span<const std::uint8_t> data, Time stamp,
                             const std::string& where);
 
 // Channels the pipeline logs beside the sensor streams (poses, health,

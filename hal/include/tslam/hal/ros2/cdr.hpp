@@ -5,8 +5,9 @@
 // then every primitive aligned to its own size, counted from the end of the
 // header; a string is a uint32 length that counts its terminating NUL, then
 // the bytes; a sequence is a uint32 element count, then the elements.
-// A pure reader over a byte span: every failure is a CdrError naming the
-// field being read and the byte offset, never a read past the end.
+// CdrReader is a pure reader over a byte span: every failure is a CdrError
+// naming the field being read and the byte offset, never a read past the
+// end. CdrWriter writes the same layout, little-endian, for the field log.
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -75,6 +76,39 @@ class CdrReader {
   std::span<const std::uint8_t> bytes_;
   std::size_t at_ = 4;  // after the encapsulation header; alignment counts from here
   bool little_endian_ = true;
+};
+
+class CdrWriter {
+ public:
+  CdrWriter();  // the CDR_LE encapsulation header
+
+  template <typename T>
+  void write(T value) {
+    static_assert(std::is_arithmetic_v<T>);
+    align(sizeof(T));
+    const auto at = bytes_.size();
+    bytes_.resize(at + sizeof(T));
+    std::memcpy(bytes_.data() + at, &value, sizeof(T));  // the hosts we build for are little-endian
+  }
+  void writeBool(bool value) { write<std::uint8_t>(value ? 1 : 0); }
+  void writeString(const std::string& value);
+  void writeSequenceLength(std::size_t n);
+  void writeByteSequence(std::span<const std::uint8_t> bytes);
+  template <typename T>
+  void writeSequence(std::span<const T> values) {
+    writeSequenceLength(values.size());
+    for (const T& v : values) write<T>(v);
+  }
+  template <typename T, std::size_t N>
+  void writeArray(const T (&values)[N]) {
+    for (const T& v : values) write<T>(v);
+  }
+
+  std::vector<std::uint8_t> take() { return std::move(bytes_); }
+
+ private:
+  void align(std::size_t size);
+  std::vector<std::uint8_t> bytes_;
 };
 
 }  // namespace tslam::hal::ros2

@@ -79,11 +79,42 @@ struct TransformStamped {
   Eigen::Isometry3d T_parent_child = Eigen::Isometry3d::Identity();
 };
 
+struct ImageMsg {
+  Header header;
+  std::uint32_t height = 0, width = 0;
+  std::string encoding;  // rgb8, bgr8, 16UC1, 32FC1, ...
+  bool is_bigendian = false;
+  std::uint32_t step = 0;  // bytes per row
+  std::vector<std::uint8_t> data;
+};
+
+struct CameraInfoMsg {
+  Header header;
+  std::uint32_t height = 0, width = 0;
+  std::string distortion_model;
+  std::vector<double> d;
+  double k[9] = {};  // row-major [fx 0 cx; 0 fy cy; 0 0 1]
+};
+
 PointCloud2 decodePointCloud2(std::span<const std::uint8_t> cdr);
 LaserScanMsg decodeLaserScan(std::span<const std::uint8_t> cdr);
 ImuMsg decodeImu(std::span<const std::uint8_t> cdr);
 OdometryMsg decodeOdometry(std::span<const std::uint8_t> cdr);
 std::vector<TransformStamped> decodeTfMessage(std::span<const std::uint8_t> cdr);
+// realsense2_camera_msgs/msg/RGBD: colour, depth and the colour CameraInfo.
+struct RgbdMsg {
+  Header header;
+  CameraInfoMsg rgb_info;
+  ImageMsg rgb, depth;
+};
+RgbdMsg decodeRgbd(std::span<const std::uint8_t> cdr);
+
+// An aligned colour + depth pair as an RgbdFrame stamped at the colour
+// image's stamp: rgb8 or bgr8 colour, 16UC1 depth in millimetres or 32FC1 in
+// metres (REP 118; stored as millimetres), intrinsics from the CameraInfo's
+// K. Throws CdrError naming what does not fit (another encoding, sizes that
+// differ, rows shorter than `step` says).
+RgbdFrame toRgbdFrame(const CameraInfoMsg& info, const ImageMsg& rgb, const ImageMsg& depth);
 
 // A cloud as a LidarScan in its own frame: x, y, z (float32 or float64, any
 // offsets), intensity and ring when present (any numeric type), and the
