@@ -31,6 +31,7 @@ target_sources(tslam_hal PRIVATE
   src/log/mcap_writer.cpp
   src/log/mcap_reader.cpp
   src/log/message_codec.cpp
+  src/log/viewer_channels.cpp
   src/log/recorder.cpp
   src/log/recover.cpp
   src/log/replay_source.cpp

@@ -7,6 +7,7 @@ tslam_add_module(survey
     src/lidar_odometry.cpp
     src/scan_sequence.cpp
     src/field_log.cpp
+    src/log_results.cpp
     src/resume.cpp
     src/scan_poses.cpp
     src/sim_files.cpp

@@ -8,6 +8,7 @@
 #include "tslam/hal/codec/vlp16.hpp"
 #include "tslam/hal/log/mcap_reader.hpp"
 #include "tslam/hal/log/recorder.hpp"
+#include "tslam/hal/ros2/ros2_messages.hpp"
 #include "tslam/registration/cloud_io.hpp"
 
 using Catch::Contains;
@@ -261,6 +262,22 @@ TEST_CASE("run records its streams when log.enabled, LIDAR as raw packets, and r
   const hal::log::McapReader log(dir / "live" / "run.mcap");
   CHECK(log.channelByTopic("/lidar_packets") != nullptr);
   CHECK(log.channelByTopic("/lidar") == nullptr);
+  // The run's results for viewers: a pose per keyframe, and the map at the end.
+  const auto count = [&log](const char* topic) -> std::uint64_t {
+    const auto* c = log.channelByTopic(topic);
+    return c ? log.statistics().channel_message_counts.at(c->id) : 0;
+  };
+  const std::string ekf = tslam::test::readFile(dir / "live" / "trajectory_ekf.tum");
+  const auto keyframes = static_cast<std::uint64_t>(std::count(ekf.begin(), ekf.end(), '\n')) - 1;  // # header
+  REQUIRE(keyframes >= 3);
+  CHECK(count("/pose/ekf") == keyframes);
+  CHECK(count("/pose/optimised") == keyframes);
+  CHECK(count("/tf") == keyframes);
+  for (const char* topic : {"/trajectory/optimised", "/graph", "/map"}) CHECK(count(topic) == 1);
+  hal::log::MessageCursor cursor(log, {log.channelByTopic("/map")->id});
+  const auto map = hal::ros2::decodePointCloud2(cursor.next()->data);
+  CHECK(map.header.frame_id == "world");
+  CHECK(map.width > 100);
   const auto replay = runTunnelslam("run --quiet --no-export --config " + quoted(dir / "survey.yaml") + " --replay " +
                                     quoted(dir / "live" / "run.mcap") + " --out " + quoted(dir / "replay"));
   REQUIRE(replay.exit_code == 0);

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "tslam/app/log_results.hpp"
+
 namespace tslam::app {
 
 namespace {
@@ -116,6 +118,7 @@ std::shared_ptr<hal::log::Recorder> startRunLog(Config& config, const std::files
   }
   auto recorder = startSurveyLog(config.log, options.out_dir, site);
   options.tap = surveyTap(recorder, scans_too);
+  options.on_keyframes = logResults(recorder);
   return recorder;
 }
 

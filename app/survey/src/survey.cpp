@@ -224,8 +224,10 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
     if (!first) first = stamp;
     last = stamp;
     const auto start = Clock::now();
+    const std::size_t keyframes_before = pipeline.keyframes().size();
     pipeline.process(*message);
     summary.processing_s += secondsSince(start);
+    if (options.on_keyframes && pipeline.keyframes().size() > keyframes_before) options.on_keyframes(pipeline, false);
     if (options.heartbeat) options.heartbeat();
     const double elapsed_s = hal::toSeconds(stamp - *first);
     if (options.progress && input.expected_duration_s > 0 && elapsed_s >= next_progress) {
@@ -243,6 +245,7 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   if (options.progress) options.progress(1.0);
 
   writeResults(options.out_dir, pipeline, config);
+  if (options.on_keyframes) options.on_keyframes(pipeline, true);
   if (checkpoint_interval_s > 0 && !pipeline.keyframes().empty()) {
     Checkpoint final_checkpoint = checkpointOf(pipeline, segment, distance_before_m);
     final_checkpoint.complete = !summary.stopped_early;

@@ -357,7 +357,7 @@ ChannelSpec jsonChannelSpec(std::string topic, std::string schema_name, std::str
 }
 
 ChannelSpec poseChannelSpec(std::string topic) {
-  return jsonSpec(std::move(topic), "tslam.PoseInFrame",
+  return jsonSpec(std::move(topic), "foxglove.PoseInFrame",
                   {{"timestamp", timeSchema()},
                    {"frame_id", {{"type", "string"}, {"description", "parent frame"}}},
                    {"child_frame_id", {{"type", "string"}}},

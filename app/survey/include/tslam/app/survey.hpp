@@ -55,6 +55,9 @@ struct SurveyOptions {
   std::function<void(const hal::SensorMessage&)> tap;
   // Called after every message the pipeline has processed (the watchdog's heartbeat).
   std::function<void()> heartbeat;
+  // Called after a message that added keyframes (finished = false) and once
+  // after the final optimisation (finished = true): the field log's results.
+  std::function<void(const Pipeline&, bool finished)> on_keyframes;
   // Continue an interrupted survey from its checkpoint: its pose is the
   // fixed start vertex. With skip_to_checkpoint (a replayed or simulated
   // source, whose time starts again at its beginning), messages stamped up

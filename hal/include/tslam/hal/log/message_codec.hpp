@@ -49,7 +49,8 @@ SensorMessage decodeMessage(const Channel& channel, std::span<const std::uint8_t
 // Channels the pipeline logs beside the sensor streams (poses, health,
 // door events): any JSON object with its JSON Schema.
 ChannelSpec jsonChannelSpec(std::string topic, std::string schema_name, std::string json_schema);
-// A pose T_<parent>_<child> with a Foxglove-compatible stamp/position/orientation.
+// A pose T_<parent>_<child> as foxglove.PoseInFrame (timestamp, frame_id,
+// pose), with child_frame_id and the lossless 3x4 matrix beside it.
 ChannelSpec poseChannelSpec(std::string topic);
 std::string poseJson(Time stamp, const Eigen::Isometry3d& T_parent_child, const std::string& parent_frame,
                      const std::string& child_frame);
