@@ -44,6 +44,7 @@ target_sources(tslam_hal PRIVATE
   src/ros2/cdr.cpp
   src/ros2/ros2_messages.cpp
   src/ros2/ros2_write.cpp
+  src/ros2/camera_pairing.cpp
   src/ros2/point_cloud2.cpp
   src/ros2/bag_layout.cpp
   src/ros2/bag_source.cpp)

@@ -329,7 +329,8 @@ void addRunCommand(CLI::App& app) {
       ->excludes("--kitti")
       ->excludes(bag);
   cmd->add_option("--topic", args->topics,
-                  "ROS 2 bag: the topic of a kind where the bag has several (lidar, laser, imu, odometry); "
+                  "ROS 2 bag: the topic of a kind where the bag has several (lidar, laser, imu, odometry, rgbd, colour, depth, "
+                  "camera_info); "
                   "repeatable")
       ->type_name("KIND=NAME")
       ->needs(bag);

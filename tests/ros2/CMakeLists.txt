@@ -8,7 +8,7 @@ target_compile_definitions(tslam_ros2_fixtures PRIVATE
 tslam_set_warnings(tslam_ros2_fixtures)
 
 tslam_add_test_suite(tslam_ros2_tests
-  SOURCES test_cdr.cpp test_bag.cpp
+  SOURCES test_cdr.cpp test_bag.cpp test_bag_camera.cpp
   DEPENDS tslam_ros2_fixtures tslam::hal)
 add_dependencies(tslam_ros2_tests tunnelslam)
 

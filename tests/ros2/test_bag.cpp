@@ -160,7 +160,7 @@ TEST_CASE("a ROS 2 bag: several candidates need --topic; a missing or mistyped t
   only_imu.message("/battery", 0, {{"voltage", 1.0}});
   only_imu.write(none_dir / "none.mcap");
   CHECK_THROWS_WITH(BagSource(none_dir / "none.mcap"),
-                    Contains("no sensor_msgs/msg/PointCloud2 or sensor_msgs/msg/LaserScan topic") &&
+                    Contains("no sensor_msgs/msg/PointCloud2, sensor_msgs/msg/LaserScan or RGB-D camera") &&
                         Contains("/battery (my_msgs/msg/Battery)"));
 }
 

@@ -8,7 +8,11 @@ namespace tslam::hal::ros2 {
 
 namespace {
 
-constexpr TopicKind kKinds[] = {TopicKind::lidar, TopicKind::laser, TopicKind::imu, TopicKind::odometry};
+constexpr TopicKind kKinds[] = {TopicKind::lidar, TopicKind::laser, TopicKind::imu, TopicKind::odometry,
+                                TopicKind::rgbd,  TopicKind::colour, TopicKind::depth, TopicKind::camera_info};
+// Kinds found by their type alone (the camera's images share one type).
+constexpr TopicKind kByType[] = {TopicKind::lidar, TopicKind::laser, TopicKind::imu, TopicKind::odometry,
+                                 TopicKind::rgbd};
 constexpr const char* kTfMessage = "tf2_msgs/msg/TFMessage";
 
 std::string topicList(const std::vector<BagTopic>& topics) {
@@ -40,9 +44,33 @@ void requireCdr(const log::McapReader& reader, const BagTopic& t) {
                    "': only ROS 2 'cdr' is read");
 }
 
-// The topic of a kind: the one named in the config, else the only one of its type.
+// The first message's encoding of an Image topic ("" if it has none).
+std::string firstImageEncoding(const log::McapReader& reader, std::uint16_t channel_id) {
+  log::MessageCursor cursor(reader, {channel_id});
+  const auto m = cursor.next();
+  if (!m) return {};
+  try {
+    return decodeImage(m->data).encoding;
+  } catch (const CdrError&) {
+    return {};  // the stream's own decoding reports it, message by message
+  }
+}
+
+// Whether a topic of a kind's type can be that kind: an Image is colour or
+// depth by its encoding; CameraInfo is the colour camera's when it shares
+// the colour image's namespace (or is the only one).
+bool fits(const log::McapReader& reader, const BagTopic& t, TopicKind kind) {
+  if (kind == TopicKind::colour) return isColourEncoding(firstImageEncoding(reader, t.channel_id));
+  if (kind == TopicKind::depth) return isDepthEncoding(firstImageEncoding(reader, t.channel_id));
+  return true;
+}
+
+std::string parentOf(const std::string& topic) { return topic.substr(0, topic.rfind('/')); }
+
+// The topic of a kind: the one named in the config, else the only one of its
+// type that fits it (for camera_info, the one beside the colour image).
 std::optional<BagTopic> choose(const log::McapReader& reader, const std::vector<BagTopic>& topics, TopicKind kind,
-                               const BagConfig& config) {
+                               const BagConfig& config, const std::string& colour_topic = {}) {
   const std::string file = reader.path().string();
   if (const auto named = config.topics.find(kind); named != config.topics.end()) {
     for (const BagTopic& t : topics) {
@@ -58,7 +86,9 @@ std::optional<BagTopic> choose(const log::McapReader& reader, const std::vector<
   }
   std::vector<BagTopic> candidates;
   for (const BagTopic& t : topics)
-    if (t.type == typeOf(kind)) candidates.push_back(t);
+    if (t.type == typeOf(kind) && fits(reader, t, kind)) candidates.push_back(t);
+  if (kind == TopicKind::camera_info && candidates.size() > 1)
+    std::erase_if(candidates, [&](const BagTopic& t) { return parentOf(t.topic) != parentOf(colour_topic); });
   if (candidates.empty()) return std::nullopt;
   if (candidates.size() > 1)
     throw BagError(file + ": " + std::to_string(candidates.size()) + " " + typeOf(kind) + " topics (" +
@@ -142,6 +172,23 @@ std::string baseFrame(const log::McapReader& reader, const BagLayout& layout, co
   return {};
 }
 
+// Colour, depth and CameraInfo together, or none of them: a camera without
+// depth makes no cloud, images without CameraInfo have no intrinsics.
+void chooseCameraTopics(const log::McapReader& reader, const std::vector<BagTopic>& topics, const BagConfig& config,
+                        BagLayout& layout) {
+  const auto colour = choose(reader, topics, TopicKind::colour, config);
+  const auto depth = choose(reader, topics, TopicKind::depth, config);
+  if (!colour || !depth) return;
+  const auto info = choose(reader, topics, TopicKind::camera_info, config, colour->topic);
+  if (!info)
+    throw BagError(reader.path().string() + ": colour " + colour->topic + " and depth " + depth->topic +
+                   " but no sensor_msgs/msg/CameraInfo beside the colour image: the camera's intrinsics are unknown "
+                   "(name one with --topic camera_info=NAME)");
+  layout.used[TopicKind::colour] = *colour;
+  layout.used[TopicKind::depth] = *depth;
+  layout.used[TopicKind::camera_info] = *info;
+}
+
 }  // namespace
 
 const char* kindName(TopicKind kind) noexcept {
@@ -150,11 +197,16 @@ const char* kindName(TopicKind kind) noexcept {
     case TopicKind::laser: return "laser";
     case TopicKind::imu: return "imu";
     case TopicKind::odometry: return "odometry";
+    case TopicKind::rgbd: return "rgbd";
+    case TopicKind::colour: return "colour";
+    case TopicKind::depth: return "depth";
+    case TopicKind::camera_info: return "camera_info";
   }
   return "?";
 }
 
 std::optional<TopicKind> kindFromName(const std::string& name) {
+  if (name == "color") return TopicKind::colour;
   for (const TopicKind k : kKinds)
     if (name == kindName(k)) return k;
   return std::nullopt;
@@ -166,6 +218,10 @@ const char* typeOf(TopicKind kind) noexcept {
     case TopicKind::laser: return "sensor_msgs/msg/LaserScan";
     case TopicKind::imu: return "sensor_msgs/msg/Imu";
     case TopicKind::odometry: return "nav_msgs/msg/Odometry";
+    case TopicKind::rgbd: return "realsense2_camera_msgs/msg/RGBD";
+    case TopicKind::colour:
+    case TopicKind::depth: return "sensor_msgs/msg/Image";
+    case TopicKind::camera_info: return "sensor_msgs/msg/CameraInfo";
   }
   return "?";
 }
@@ -187,13 +243,16 @@ namespace detail {
 BagLayout readLayout(const log::McapReader& reader, const BagConfig& config) {
   const std::vector<BagTopic> topics = allTopics(reader);
   BagLayout layout;
-  for (const TopicKind kind : kKinds)
+  for (const TopicKind kind : kByType)
     if (auto t = choose(reader, topics, kind, config)) layout.used[kind] = std::move(*t);
   // A 3D cloud and a planar scan: the cloud, unless the laser was asked for.
   if (layout.used.count(TopicKind::lidar) && layout.used.count(TopicKind::laser))
     layout.used.erase(config.topics.count(TopicKind::laser) ? TopicKind::lidar : TopicKind::laser);
-  if (!layout.used.count(TopicKind::lidar) && !layout.used.count(TopicKind::laser))
-    throw BagError(reader.path().string() + ": no sensor_msgs/msg/PointCloud2 or sensor_msgs/msg/LaserScan topic; " +
+  if (!layout.used.count(TopicKind::rgbd)) chooseCameraTopics(reader, topics, config, layout);
+  if (!layout.used.count(TopicKind::lidar) && !layout.used.count(TopicKind::laser) &&
+      !layout.used.count(TopicKind::rgbd) && !layout.used.count(TopicKind::colour))
+    throw BagError(reader.path().string() + ": no sensor_msgs/msg/PointCloud2, sensor_msgs/msg/LaserScan or " +
+                   "RGB-D camera (colour + depth Image with CameraInfo, or realsense2_camera_msgs/msg/RGBD) topic; " +
                    "the bag has " + topicList(topics));
   for (const BagTopic& t : topics) {
     bool used = t.topic == "/tf_static" && t.type == kTfMessage;
@@ -203,7 +262,7 @@ BagLayout readLayout(const log::McapReader& reader, const BagConfig& config) {
   const FrameTree tree = readStaticTransforms(reader, topics);
   layout.base_frame = baseFrame(reader, layout, tree);
   for (const auto& [kind, t] : layout.used) {
-    if (kind == TopicKind::odometry) continue;
+    if (kind == TopicKind::odometry || kind == TopicKind::depth || kind == TopicKind::camera_info) continue;
     try {
       layout.frame_ids[kind] = firstFrameId(reader, t.channel_id);
     } catch (const CdrError& e) {

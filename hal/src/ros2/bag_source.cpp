@@ -40,6 +40,21 @@ std::optional<SensorMessage> BagSource::decode(const log::Message& m, TopicKind 
       odom.pose.stamp = stamped(odom.header.stamp);
       return odom.pose;
     }
+    case TopicKind::rgbd: {
+      RgbdMsg rgbd = decodeRgbd(m.data);
+      RgbdFrame frame = toRgbdFrame(rgbd.rgb_info, rgbd.rgb, rgbd.depth);
+      frame.stamp = stamped(rgbd.header.stamp);
+      return frame;
+    }
+    case TopicKind::colour:
+    case TopicKind::depth: {
+      ImageMsg image = decodeImage(m.data);
+      image.header.stamp = stamped(image.header.stamp);
+      const auto frame = kind == TopicKind::colour ? camera_.addColour(std::move(image)) : camera_.addDepth(std::move(image));
+      if (!frame) return std::nullopt;
+      return *frame;
+    }
+    case TopicKind::camera_info: camera_.addInfo(decodeCameraInfo(m.data)); return std::nullopt;
   }
   ++health.garbage;
   return std::nullopt;

@@ -198,11 +198,26 @@ RgbdMsg decodeRgbd(std::span<const std::uint8_t> cdr) {
   return m;
 }
 
+ImageMsg decodeImage(std::span<const std::uint8_t> cdr) {
+  CdrReader r(cdr);
+  return readImage(r);
+}
+
+CameraInfoMsg decodeCameraInfo(std::span<const std::uint8_t> cdr) {
+  CdrReader r(cdr);
+  return readCameraInfo(r);
+}
+
+bool isColourEncoding(const std::string& encoding) noexcept { return encoding == "rgb8" || encoding == "bgr8"; }
+bool isDepthEncoding(const std::string& encoding) noexcept {
+  return encoding == "16UC1" || encoding == "mono16" || encoding == "32FC1";
+}
+
 RgbdFrame toRgbdFrame(const CameraInfoMsg& info, const ImageMsg& rgb, const ImageMsg& depth) {
   const bool bgr = rgb.encoding == "bgr8";
-  if (rgb.encoding != "rgb8" && !bgr) throw CdrError("colour image encoding " + rgb.encoding + " (rgb8 or bgr8 read)");
+  if (!isColourEncoding(rgb.encoding)) throw CdrError("colour image encoding " + rgb.encoding + " (rgb8 or bgr8 read)");
   const bool metres = depth.encoding == "32FC1";
-  if (depth.encoding != "16UC1" && depth.encoding != "mono16" && !metres)
+  if (!isDepthEncoding(depth.encoding))
     throw CdrError("depth image encoding " + depth.encoding + " (16UC1 in mm or 32FC1 in m read)");
   requireImage(rgb, info, 3, "colour");
   requireImage(depth, info, metres ? 4 : 2, "depth");

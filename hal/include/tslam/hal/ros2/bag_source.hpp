@@ -3,7 +3,11 @@
 // schema the ros2msg definition of its type) as a MessageSource. Topics are
 // found by type: sensor_msgs/msg/PointCloud2 ("lidar"), sensor_msgs/msg/
 // LaserScan ("laser", planar), sensor_msgs/msg/Imu ("imu"), nav_msgs/msg/
-// Odometry ("odometry"); tf2_msgs/msg/TFMessage on /tf_static gives the
+// Odometry ("odometry"), an RGB-D camera as realsense2_camera_msgs/msg/RGBD
+// ("rgbd") or as sensor_msgs/msg/Image colour ("colour", rgb8/bgr8) + depth
+// ("depth", 16UC1/32FC1, registered to colour) + sensor_msgs/msg/CameraInfo
+// ("camera_info", in the colour image's namespace when there are several),
+// paired by stamp (camera_pairing.hpp); tf2_msgs/msg/TFMessage on /tf_static gives the
 // sensors' mounting. A bag with several topics of a kind needs the one to use
 // named (BagConfig::topics, `--topic KIND=NAME`); topics of other types are
 // listed and skipped. Message time is the header stamp (the log time where
@@ -18,6 +22,7 @@
 #include <vector>
 
 #include "tslam/hal/log/mcap_reader.hpp"
+#include "tslam/hal/ros2/camera_pairing.hpp"
 #include "tslam/hal/source.hpp"
 
 namespace tslam::hal::ros2 {
@@ -28,9 +33,10 @@ class BagError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class TopicKind : std::uint8_t { lidar, laser, imu, odometry };
+enum class TopicKind : std::uint8_t { lidar, laser, imu, odometry, rgbd, colour, depth, camera_info };
 const char* kindName(TopicKind kind) noexcept;
 std::optional<TopicKind> kindFromName(const std::string& name);
+// "color" is read as "colour".
 // The ROS 2 type read for a kind, e.g. "sensor_msgs/msg/PointCloud2".
 const char* typeOf(TopicKind kind) noexcept;
 
@@ -70,6 +76,9 @@ class BagSource final : public MessageSource {
   const BagLayout& layout() const noexcept { return layout_; }
   const log::McapReader& reader() const noexcept { return reader_; }
   bool planar() const noexcept { return layout_.used.count(TopicKind::laser) > 0; }
+  bool hasCamera() const noexcept {
+    return layout_.used.count(TopicKind::rgbd) > 0 || layout_.used.count(TopicKind::colour) > 0;
+  }
   // Why the bag ended early (a corrupt chunk: log::LogError's message); empty
   // when it was read to its end.
   const std::string& error() const noexcept { return error_; }
@@ -89,6 +98,7 @@ class BagSource final : public MessageSource {
   BagLayout layout_;
   std::map<std::uint16_t, TopicKind> kind_of_channel_;
   std::optional<log::MessageCursor> cursor_;
+  CameraPairing camera_;
   std::priority_queue<Pending, std::vector<Pending>, std::greater<>> pending_;
   std::uint64_t order_ = 0;
   std::uint64_t latest_log_time_ = 0;

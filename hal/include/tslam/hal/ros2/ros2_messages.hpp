@@ -108,6 +108,11 @@ struct RgbdMsg {
   ImageMsg rgb, depth;
 };
 RgbdMsg decodeRgbd(std::span<const std::uint8_t> cdr);
+ImageMsg decodeImage(std::span<const std::uint8_t> cdr);
+CameraInfoMsg decodeCameraInfo(std::span<const std::uint8_t> cdr);
+// The encodings toRgbdFrame reads, by role.
+bool isColourEncoding(const std::string& encoding) noexcept;
+bool isDepthEncoding(const std::string& encoding) noexcept;
 
 // An aligned colour + depth pair as an RgbdFrame stamped at the colour
 // image's stamp: rgb8 or bgr8 colour, 16UC1 depth in millimetres or 32FC1 in
