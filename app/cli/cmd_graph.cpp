@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -20,7 +21,8 @@ struct OptimizeArgs {
   std::string robust = "none";
   double robust_width = 1.0;
   std::string robust_edges = "all";
-  std::string init = "file";
+  std::string init = "auto";
+  std::string information = "nearest-psd";
   bool sesync_weights = false;
   bool json = false;
   int max_iterations = graph::LmOptions{}.max_iterations;
@@ -44,14 +46,37 @@ std::string initialise(graph::G2oFile& file, const std::string& init) {
   return file.composed_vertices > 0 ? "file (vertices without VERTEX lines composed from edges)" : "file";
 }
 
+// --init auto: both starts, the lower minimum; otherwise one start, one solve.
+graph::OptimizeSummary initialiseAndSolve(graph::G2oFile& file, const OptimizeArgs& a, std::string& init_done,
+                                          double& init_ms) {
+  graph::LmOptions options = graph::GraphConfig{}.batch;
+  options.max_iterations = a.max_iterations;
+  graph::PoseGraph& g = file.graph;
+  if (a.init == "auto") {
+    const graph::BestStartSummary best = graph::optimizeFromBestStart(g, options);
+    std::ostringstream what;
+    what << "auto: " << (best.start == "chordal" ? "chordal relaxation" : "the file's estimate")
+         << " kept (minimum from the chordal start " << best.chordal_cost << "; the file's estimate costs "
+         << best.given_initial_cost
+         << (best.solves == 2 ? ", solved from too)" : ", more than that minimum: not solved from)");
+    init_done = what.str();
+    init_ms = best.chordal_ms;
+    return best.summary;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  init_done = initialise(file, a.init);
+  init_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return g.optimize(options);
+}
+
 void runOptimize(const OptimizeArgs& a) {
   graph::G2oFile file;
   try {
-    // The command refuses a non-PSD information matrix (file:line) until it
-    // offers the policy as an option (--information, issue 33's branch).
-    file = graph::readG2o(std::filesystem::path(a.input), {graph::InformationPolicy::kReject});
+    file = graph::readG2o(std::filesystem::path(a.input), {graph::informationPolicyFromName(a.information)});
   } catch (const graph::G2oError& e) {
-    throw CommandFailure(e.what());
+    const std::string what = e.what();
+    const bool not_psd = what.find("not positive semi-definite") != std::string::npos;
+    throw CommandFailure(what + (not_psd ? " (--information nearest-psd or isotropic repairs it)" : ""));
   }
   for (const std::string& note : file.notes) std::cerr << "tunnelslam graph: " << a.input << ": " << note << "\n";
   graph::PoseGraph& g = file.graph;
@@ -62,13 +87,9 @@ void runOptimize(const OptimizeArgs& a) {
   for (std::size_t k = 0; k < g.edges().size(); ++k)
     if (a.robust_edges == "all" || g.edges()[k].kind == graph::EdgeKind::kLoopClosure) g.edge(k).kernel = kernel;
 
-  const auto init_start = std::chrono::steady_clock::now();
-  const std::string init_done = initialise(file, a.init);
-  const double init_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - init_start).count();
-  graph::LmOptions options = graph::GraphConfig{}.batch;
-  options.max_iterations = a.max_iterations;
-  const graph::OptimizeSummary s = g.optimize(options);
+  std::string init_done;
+  double init_ms = 0.0;
+  const graph::OptimizeSummary s = initialiseAndSolve(file, a, init_done, init_ms);
   const double F = graph::sesyncObjective(g, original_weights);
   // An overflowing or NaN solution is no solution: say so and write nothing.
   if (!std::isfinite(s.chi2_initial) || !std::isfinite(s.chi2_final) || !std::isfinite(F))
@@ -90,6 +111,9 @@ void runOptimize(const OptimizeArgs& a) {
                         {"edges", g.edges().size()},
                         {"dimension", g.dimension() == graph::Dimension::kSE2 ? "SE2" : "SE3"},
                         {"init", a.init},
+                        {"init_done", init_done},
+                        {"information", a.information},
+                        {"repaired_information", file.repaired_information},
                         {"init_ms", init_ms},
                         {"robust", a.robust},
                         {"robust_edges", a.robust_edges},
@@ -111,6 +135,9 @@ void runOptimize(const OptimizeArgs& a) {
             << (g.dimension() == graph::Dimension::kSE2 ? "SE(2)" : "SE(3)") << ")\n"
             << "  initial estimate: " << init_done << " (" << init_ms << " ms)\n"
             << "  weights: " << (a.sesync_weights ? "SE-Sync isotropic" : "file information matrices")
+            << (file.repaired_information > 0 ? " (" + std::to_string(file.repaired_information) + " not PSD, " +
+                                                    a.information + ")"
+                                              : "")
             << ", robust kernel: " << a.robust << (a.robust == "none" ? "" : " on " + a.robust_edges + " edges") << "\n"
             << "  chi2 (g2o convention): " << s.chi2_initial << " -> " << s.chi2_final << "\n";
   if (a.robust != "none") std::cout << "  robust cost: " << s.cost_initial << " -> " << s.cost_final << "\n";
@@ -140,10 +167,16 @@ void addGraphCommand(CLI::App& app) {
   cmd->add_option("--robust-width", args->robust_width, "kernel width: Huber/Cauchy in sigmas, DCS Phi in chi2")
       ->check(kPositive)
       ->capture_default_str();
-  cmd->add_option(
-         "--init", args->init,
-         "initial estimate: the file's vertices, odometry composed along a spanning tree, or chordal relaxation")
-      ->check(CLI::IsMember({"file", "odometry", "chordal"}))
+  cmd->add_option("--init", args->init,
+                  "initial estimate: auto (solve from the chordal relaxation, and from the file's vertices too when "
+                  "they cost less than that minimum; keep the lower), the file's vertices, odometry composed along "
+                  "a spanning tree, or chordal relaxation")
+      ->check(CLI::IsMember({"auto", "file", "odometry", "chordal"}))
+      ->capture_default_str();
+  cmd->add_option("--information", args->information,
+                  "edges whose information matrix is not positive semi-definite: reject the file, project to the "
+                  "nearest PSD matrix, or make each block isotropic; repairs are counted and reported")
+      ->check(CLI::IsMember({"reject", "nearest-psd", "isotropic"}))
       ->capture_default_str();
   cmd->add_flag("--sesync-weights", args->sesync_weights,
                 "replace every edge's information by SE-Sync's isotropic weights (compare F with published F*)");

@@ -87,7 +87,7 @@ TEST_CASE("graph optimize text output names the initialisation, chi2, iterations
                                  " --robust cauchy --robust-edges loop-closures");
   REQUIRE(run.exit_code == 0);
   CHECK_THAT(run.out, Contains("12 vertices, 13 edges (SE(2))"));
-  CHECK_THAT(run.out, Contains("initial estimate: file"));
+  CHECK_THAT(run.out, Contains("initial estimate: auto: "));
   CHECK_THAT(run.out, Contains("chi2 (g2o convention)"));
   CHECK_THAT(run.out, Contains("cauchy on loop-closures edges"));
   CHECK_THAT(run.out, Contains("iterations:"));
@@ -98,19 +98,19 @@ TEST_CASE("graph optimize text output names the initialisation, chi2, iterations
 TEST_CASE("graph optimize: every --init reaches the optimum; an edges-only file says it composed the estimate") {
   tslam::test::TempDir dir;
   tslam::test::writeFile(dir / "ring.g2o", ringGraph());
-  for (const char* init : {"file", "odometry", "chordal"}) {
+  for (const char* init : {"auto", "file", "odometry", "chordal"}) {
     INFO(init);
     const auto j = runJson("graph optimize " + quoted(dir / "ring.g2o") + " --init " + init);
     CHECK(j.at("init").get<std::string>() == init);
     CHECK(j.at("chi2_final").get<double>() < 1e-8);
   }
   tslam::test::writeFile(dir / "edges_only.g2o", "\n" + ringGraph(false) + "\n\n");
-  const auto run = tslam::test::runTunnelslam("graph optimize " + quoted(dir / "edges_only.g2o"));
+  const auto run = tslam::test::runTunnelslam("graph optimize " + quoted(dir / "edges_only.g2o") + " --init file");
   REQUIRE(run.exit_code == 0);
   CHECK_THAT(run.err, Contains("edges_only.g2o"));
   CHECK_THAT(run.err, Contains("no VERTEX line"));
   CHECK_THAT(run.out, Contains("composed from edges"));
-  const auto j = runJson("graph optimize " + quoted(dir / "edges_only.g2o"));
+  const auto j = runJson("graph optimize " + quoted(dir / "edges_only.g2o") + " --init file");
   CHECK(j.at("chi2_initial").get<double>() < 1e-6);  // exact odometry composed: already optimal
   CHECK(j.at("notes").size() == 1);
 }
