@@ -92,9 +92,11 @@ void runOptimize(const OptimizeArgs& a) {
   const graph::OptimizeSummary s = initialiseAndSolve(file, a, init_done, init_ms);
   const double F = graph::sesyncObjective(g, original_weights);
   // An overflowing or NaN solution is no solution: say so and write nothing.
-  if (!std::isfinite(s.chi2_initial) || !std::isfinite(s.chi2_final) || !std::isfinite(F))
+  // F alone can be undefined (an edge without translation or rotation
+  // information, e.g. a repaired matrix): the solution still stands.
+  if (!std::isfinite(s.chi2_initial) || !std::isfinite(s.chi2_final))
     throw CommandFailure(a.input + ": the optimisation is not finite (chi2 " + std::to_string(s.chi2_initial) + " -> " +
-                         std::to_string(s.chi2_final) + ", SE-Sync F " + std::to_string(F) +
+                         std::to_string(s.chi2_final) +
                          "): information matrices or measurements too large for double precision?" +
                          (a.output.empty() ? "" : " " + a.output + " not written"));
   if (!a.output.empty()) {
@@ -126,7 +128,7 @@ void runOptimize(const OptimizeArgs& a) {
                         {"accepted_steps", s.accepted_steps},
                         {"solve_ms", s.solve_ms},
                         {"termination", graph::terminationName(s.termination)},
-                        {"sesync_objective", F},
+                        {"sesync_objective", std::isfinite(F) ? nlohmann::json(F) : nlohmann::json(nullptr)},
                         {"notes", file.notes}};
     std::cout << j.dump() << "\n";
     return;
@@ -143,7 +145,9 @@ void runOptimize(const OptimizeArgs& a) {
   if (a.robust != "none") std::cout << "  robust cost: " << s.cost_initial << " -> " << s.cost_final << "\n";
   std::cout << "  iterations: " << s.iterations << " (" << s.accepted_steps << " accepted), "
             << graph::terminationName(s.termination) << ", " << s.solve_ms << " ms\n"
-            << "  SE-Sync objective F at the solution: " << F << "\n";
+            << "  SE-Sync objective F at the solution: "
+            << (std::isfinite(F) ? std::to_string(F) : "undefined (an edge without translation or rotation information)")
+            << "\n";
   if (!a.output.empty()) std::cout << "  written: " << a.output << "\n";
 }
 

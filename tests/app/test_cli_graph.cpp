@@ -66,7 +66,7 @@ nlohmann::json runJson(const std::string& args) {
 TEST_CASE("graph optimize --json reports the figures and writes a graph that reads back at the optimum") {
   tslam::test::TempDir dir;
   tslam::test::writeFile(dir / "ring.g2o", ringGraph());
-  const auto j = runJson("graph optimize " + quoted(dir / "ring.g2o") + " -o " + quoted(dir / "out.g2o"));
+  const auto j = runJson("graph optimize " + quoted(dir / "ring.g2o") + " --init file -o " + quoted(dir / "out.g2o"));
   for (const char* key :
        {"vertices", "edges", "chi2_initial", "chi2_final", "iterations", "solve_ms", "sesync_objective", "termination"})
     CHECK(j.contains(key));
@@ -75,7 +75,7 @@ TEST_CASE("graph optimize --json reports the figures and writes a graph that rea
   CHECK(j.at("chi2_initial").get<double>() > 100.0);
   CHECK(j.at("chi2_final").get<double>() < 1e-8);
   CHECK(j.at("iterations").get<int>() >= 1);
-  const auto again = runJson("graph optimize " + quoted(dir / "out.g2o"));
+  const auto again = runJson("graph optimize " + quoted(dir / "out.g2o") + " --init file");
   CHECK(again.at("chi2_initial").get<double>() < 1e-6);  // the written estimates are the optimum
 }
 
@@ -144,7 +144,6 @@ TEST_CASE("graph optimize: bad files are errors naming the file and line (exit 1
       {vertices + "EDGE_SE2 0 1 1 0 0 100 0 0 100 0 400\nFIX 7\n", "bad.g2o:4: FIX: unknown vertex 7"},
       {vertices + "VERTEX_SE3:QUAT 2 0 0 0 0 0 0 1\n", "bad.g2o:3: VERTEX_SE3:QUAT: mixes SE(2) and SE(3)"},
       {"VERTEX_SE2 0 0 0 0\nVERTEX_SE2 0 1 0 0\n", "bad.g2o:2: VERTEX_SE2: vertex 0 defined twice"},
-      {vertices + "EDGE_SE2 0 1 1 0 0 -100 0 0 100 0 400\n", "bad.g2o:3"},  // information not positive
   };
   for (const auto& [text, message] : cases) {
     INFO(text);
@@ -155,6 +154,22 @@ TEST_CASE("graph optimize: bad files are errors naming the file and line (exit 1
     CHECK_THAT(run.err, Contains(message));
     CHECK(!std::filesystem::exists(dir / "never.g2o"));
   }
+}
+
+TEST_CASE("graph optimize --information: a non-PSD matrix is refused with file:line, or repaired and counted") {
+  tslam::test::TempDir dir;
+  tslam::test::writeFile(dir / "bad.g2o",
+                         "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0 -100 0 0 100 0 400\n");
+  const auto refused = tslam::test::runTunnelslam("graph optimize " + quoted(dir / "bad.g2o") + " --information reject");
+  CHECK(refused.exit_code == 1);
+  CHECK_THAT(refused.err, Contains("bad.g2o:3") && Contains("--information nearest-psd or isotropic repairs it"));
+  const auto j = runJson("graph optimize " + quoted(dir / "bad.g2o"));  // nearest-psd, the default
+  CHECK(j.at("information").get<std::string>() == "nearest-psd");
+  CHECK(j.at("repaired_information").get<int>() == 1);
+  CHECK(j.at("chi2_final").get<double>() < 1e-12);
+  const auto text = tslam::test::runTunnelslam("graph optimize " + quoted(dir / "bad.g2o"));
+  CHECK_THAT(text.err, Contains("first on line 3"));
+  CHECK_THAT(text.out, Contains("1 not PSD, nearest-psd"));
 }
 
 TEST_CASE("graph optimize: missing, empty and unwritable files are errors (exit 1)") {
@@ -197,10 +212,13 @@ TEST_CASE("graph optimize on a real benchmark equals the library's batch solve")
   const std::filesystem::path file = *data / "posegraph" / "intel.g2o";
   tslam::graph::PoseGraph g = tslam::graph::readG2o(file).graph;
   const tslam::graph::OptimizeSummary s = g.optimize(tslam::graph::GraphConfig{}.batch);
-  const auto j = runJson("graph optimize " + quoted(file));
+  const auto j = runJson("graph optimize " + quoted(file) + " --init file");
   CHECK(j.at("vertices").get<std::size_t>() == g.vertices().size());
   CHECK(j.at("edges").get<std::size_t>() == g.edges().size());
   CHECK(j.at("chi2_initial").get<double>() == Approx(s.chi2_initial).epsilon(1e-12));
   CHECK(j.at("chi2_final").get<double>() == Approx(s.chi2_final).epsilon(1e-9));
   CHECK(j.at("iterations").get<int>() == s.iterations);
+  // --init auto (the default) keeps the lower of the two minima.
+  const auto best = runJson("graph optimize " + quoted(file));
+  CHECK(best.at("chi2_final").get<double>() <= s.chi2_final * (1 + 1e-9));
 }
