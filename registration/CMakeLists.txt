@@ -11,6 +11,7 @@ tslam_add_module(registration
     src/iss_keypoints.cpp
     src/kdtree.cpp
     src/kitti_io.cpp
+    src/lzf.cpp
     src/pcd_io.cpp
     src/ply_io.cpp
     src/point_cloud.cpp

@@ -16,22 +16,41 @@ CloudFile readCloud(const std::filesystem::path& path) {
   detail::fail(path, "unknown cloud format (expected PLY, PCD or a KITTI .bin)");
 }
 
+namespace {
+
+// A cut file would read as a smaller cloud, or fail later far from here.
+void removeIncomplete(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);  // never a device
+}
+
+void writeFormat(std::ostream& out, const std::filesystem::path& path, const PointCloud& cloud, CloudFormat format) {
+  switch (format) {
+    case CloudFormat::PlyAscii: detail::writePly(out, cloud, false); break;
+    case CloudFormat::PlyBinary: detail::writePly(out, cloud, true); break;
+    case CloudFormat::PcdAscii: detail::writePcd(out, cloud, detail::PcdData::Ascii, path); break;
+    case CloudFormat::PcdBinary: detail::writePcd(out, cloud, detail::PcdData::Binary, path); break;
+    case CloudFormat::PcdBinaryCompressed: detail::writePcd(out, cloud, detail::PcdData::BinaryCompressed, path); break;
+    case CloudFormat::KittiBin: detail::writeKitti(out, cloud); break;
+  }
+}
+
+}  // namespace
+
 void writeCloud(const std::filesystem::path& path, const PointCloud& cloud, CloudFormat format) {
   cloud.checkConsistent();
   std::ofstream out(path, std::ios::binary);
   if (!out) detail::fail(path, "cannot open for writing");
-  switch (format) {
-    case CloudFormat::PlyAscii: detail::writePly(out, cloud, false); break;
-    case CloudFormat::PlyBinary: detail::writePly(out, cloud, true); break;
-    case CloudFormat::PcdAscii: detail::writePcd(out, cloud, false); break;
-    case CloudFormat::PcdBinary: detail::writePcd(out, cloud, true); break;
-    case CloudFormat::KittiBin: detail::writeKitti(out, cloud); break;
+  try {
+    writeFormat(out, path, cloud, format);
+  } catch (const CloudFileError&) {
+    out.close();
+    removeIncomplete(path);
+    throw;
   }
   out.close();
   if (!out) {
-    // A cut file would read as a smaller cloud, or fail later far from here.
-    std::error_code ec;
-    if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);  // never a device
+    removeIncomplete(path);
     detail::fail(path, "write failed (disk full?); an incomplete file is removed");
   }
 }

@@ -65,7 +65,9 @@ CloudFile readPly(const std::filesystem::path& path, const std::string& bytes);
 CloudFile readPcd(const std::filesystem::path& path, const std::string& bytes);
 CloudFile readKitti(const std::filesystem::path& path, const std::string& bytes);
 void writePly(std::ostream& out, const PointCloud& cloud, bool binary);
-void writePcd(std::ostream& out, const PointCloud& cloud, bool binary);
+enum class PcdData { Ascii, Binary, BinaryCompressed };
+// `path` names the file in errors (a cloud too large for binary_compressed).
+void writePcd(std::ostream& out, const PointCloud& cloud, PcdData data, const std::filesystem::path& path);
 void writeKitti(std::ostream& out, const PointCloud& cloud);
 
 // The points, one record each: x y z [nx ny nz] [intensity] [ring] [time],

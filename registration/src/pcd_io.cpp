@@ -1,9 +1,12 @@
-// PCD v0.7 (and the v0.5/0.6 headers that use the same keys): DATA ascii or
-// binary. binary_compressed (LZF) is reported as unsupported.
+// PCD v0.7 (and the v0.5/0.6 headers that use the same keys): DATA ascii,
+// binary, or binary_compressed (PCL's LZF form, lzf.hpp).
+#include <cstdint>
+#include <limits>
 #include <map>
 #include <ostream>
 
 #include "io_common.hpp"
+#include "lzf.hpp"
 
 namespace tslam::registration::detail {
 
@@ -20,7 +23,7 @@ struct Field {
 struct PcdHeader {
   std::vector<Field> fields;
   std::size_t points = 0;
-  bool binary = false;
+  PcdData data = PcdData::Ascii;
   std::size_t record_size = 0;
   std::size_t body_offset = 0;
   std::size_t body_line = 0;
@@ -71,6 +74,19 @@ void layoutFields(const std::filesystem::path& path, const std::map<std::string,
   }
 }
 
+// binary_compressed stores WIDTH x HEIGHT values of each field in turn: a
+// count other than POINTS would put every field after the first out of step.
+void checkWidthHeight(const std::filesystem::path& path, const std::map<std::string, std::vector<std::string>>& keys,
+                      std::size_t line, std::size_t points) {
+  if (!keys.count("WIDTH") || !keys.count("HEIGHT") || keys.at("WIDTH").size() != 1 || keys.at("HEIGHT").size() != 1)
+    return;
+  const std::size_t width = count(path, keys.at("WIDTH")[0], line, "WIDTH");
+  const std::size_t height = count(path, keys.at("HEIGHT")[0], line, "HEIGHT");
+  if (height == 0 ? points != 0 : (points % height != 0 || points / height != width))
+    fail(path, "WIDTH " + std::to_string(width) + " x HEIGHT " + std::to_string(height) + " is not POINTS " +
+                   std::to_string(points));
+}
+
 PcdHeader parseHeader(const std::filesystem::path& path, const std::string& bytes) {
   PcdHeader h;
   std::map<std::string, std::vector<std::string>> keys;
@@ -86,9 +102,12 @@ PcdHeader parseHeader(const std::filesystem::path& path, const std::string& byte
     w.erase(w.begin());
     if (key == "DATA") {
       if (w.size() != 1) fail(path, at(line) + "malformed DATA line");
-      if (w[0] == "binary_compressed") fail(path, at(line) + "DATA binary_compressed is not supported (ascii, binary)");
-      if (w[0] != "ascii" && w[0] != "binary") fail(path, at(line) + "unknown DATA '" + w[0] + "'");
-      h.binary = w[0] == "binary";
+      if (w[0] == "binary_compressed")
+        h.data = PcdData::BinaryCompressed;
+      else if (w[0] == "binary")
+        h.data = PcdData::Binary;
+      else if (w[0] != "ascii")
+        fail(path, at(line) + "unknown DATA '" + w[0] + "'");
       layoutFields(path, keys, line, h);
       break;
     }
@@ -96,6 +115,7 @@ PcdHeader parseHeader(const std::filesystem::path& path, const std::string& byte
   }
   if (!keys.count("POINTS") || keys.at("POINTS").size() != 1) fail(path, "header has no POINTS line");
   h.points = count(path, keys.at("POINTS")[0], line, "POINTS");
+  if (h.data == PcdData::BinaryCompressed) checkWidthHeight(path, keys, line, h.points);
   h.body_offset = pos;
   h.body_line = line + 1;
   return h;
@@ -151,33 +171,152 @@ CloudFile readAsciiBody(const std::filesystem::path& path, const std::string& by
   return builder.finish(h.points);
 }
 
+std::uint32_t loadUInt32(const char* bytes) {
+  std::uint32_t value;
+  std::memcpy(&value, bytes, sizeof value);  // the host is little-endian (x86-64, aarch64)
+  return value;
+}
+
+constexpr std::size_t kMaxCompressedBytes = std::numeric_limits<std::uint32_t>::max();
+
+// One field's first value per point in the decompressed data: PCL stores
+// every point's value of a field (all COUNT elements) before the next field,
+// and leaves the padding fields "_" out.
+struct Column {
+  std::size_t start = 0, stride = 0;
+  Scalar type = Scalar::Float32;
+  Slot slot = Slot::None;
+};
+
+std::vector<Column> compressedColumns(const PcdHeader& h, std::size_t& point_size) {
+  std::vector<Column> columns;
+  point_size = 0;
+  for (const auto& f : h.fields) {
+    if (f.name == "_") continue;
+    const std::size_t stride = scalarSize(f.type) * f.count;
+    columns.push_back({h.points * point_size, stride, f.type, f.slot});  // point_size * points fits: checked below
+    point_size += stride;
+  }
+  return columns;
+}
+
+// Every size the body declares is checked against the header and the file
+// before anything is allocated for it.
+void checkCompressedSizes(const std::filesystem::path& path, const PcdHeader& h, std::size_t point_size,
+                          std::size_t compressed, std::size_t uncompressed, std::size_t available) {
+  if (!recordsFit(h.points, point_size, kMaxCompressedBytes) || h.points * point_size != uncompressed)
+    fail(path, "binary_compressed: POINTS " + std::to_string(h.points) + " x " + std::to_string(point_size) +
+                   " bytes per point do not match the uncompressed size " + std::to_string(uncompressed));
+  if (compressed > available)
+    fail(path, "truncated: binary_compressed declares " + std::to_string(compressed) + " compressed bytes, the file has " +
+                   std::to_string(available) + " after the size words");
+  if (uncompressed > compressed * kLzfMaxExpansion)
+    fail(path, "binary_compressed: " + std::to_string(compressed) + " compressed bytes cannot hold the uncompressed size " +
+                   std::to_string(uncompressed) + " (LZF expands at most " + std::to_string(kLzfMaxExpansion) + "x)");
+}
+
+CloudFile readCompressedBody(const std::filesystem::path& path, const std::string& bytes, const PcdHeader& h) {
+  const std::string_view body = std::string_view(bytes).substr(h.body_offset);
+  if (body.size() < 8)
+    fail(path, "truncated: binary_compressed needs its compressed and uncompressed sizes, " +
+                   std::to_string(body.size()) + " bytes after the header");
+  const std::size_t compressed = loadUInt32(body.data()), uncompressed = loadUInt32(body.data() + 4);
+  std::size_t point_size = 0;
+  const std::vector<Column> columns = compressedColumns(h, point_size);
+  checkCompressedSizes(path, h, point_size, compressed, uncompressed, body.size() - 8);
+  std::string data;
+  try {
+    data = lzfDecompress(body.substr(8, compressed), uncompressed);
+  } catch (const LzfError& e) {
+    fail(path, std::string("binary_compressed data: ") + e.what());
+  }
+  CloudBuilder builder(path, slots(h), h.points);
+  for (std::size_t i = 0; i < h.points; ++i) {
+    PointValues values;
+    for (const auto& c : columns) values.set(c.slot, readScalar(data.data() + c.start + i * c.stride, c.type));
+    builder.add(values);
+  }
+  return builder.finish(h.points);
+}
+
 }  // namespace
 
 CloudFile readPcd(const std::filesystem::path& path, const std::string& bytes) {
   const PcdHeader header = parseHeader(path, bytes);
-  return header.binary ? readBinaryBody(path, bytes, header) : readAsciiBody(path, bytes, header);
+  switch (header.data) {
+    case PcdData::Ascii: return readAsciiBody(path, bytes, header);
+    case PcdData::Binary: return readBinaryBody(path, bytes, header);
+    case PcdData::BinaryCompressed: return readCompressedBody(path, bytes, header);
+  }
+  fail(path, "unknown DATA");
 }
 
-void writePcd(std::ostream& out, const PointCloud& c, bool binary) {
-  std::string fields = "x y z", sizes = "4 4 4", types = "F F F", counts = "1 1 1";
-  auto add = [&](const char* name, const char* size, const char* type) {
-    fields += std::string(" ") + name;
-    sizes += std::string(" ") + size;
-    types += std::string(" ") + type;
-    counts += " 1";
+namespace {
+
+struct OutField {
+  std::string name, size, type;
+};
+
+std::vector<OutField> outFields(const PointCloud& c) {
+  std::vector<OutField> f{{"x", "4", "F"}, {"y", "4", "F"}, {"z", "4", "F"}};
+  if (c.hasNormals()) f.insert(f.end(), {{"normal_x", "4", "F"}, {"normal_y", "4", "F"}, {"normal_z", "4", "F"}});
+  if (c.hasIntensities()) f.push_back({"intensity", "4", "F"});
+  if (c.hasRings()) f.push_back({"ring", "2", "U"});
+  if (c.hasTimes()) f.push_back({"time", "4", "F"});
+  return f;
+}
+
+// The fields of outFields, each for every point in turn (PCL's layout).
+std::string columnsOf(const PointCloud& c) {
+  std::string data;
+  auto floats = [&](auto value_of) {
+    for (std::size_t i = 0; i < c.size(); ++i) putFloat(data, value_of(i));
   };
-  if (c.hasNormals()) {
-    add("normal_x", "4", "F");
-    add("normal_y", "4", "F");
-    add("normal_z", "4", "F");
+  for (int k = 0; k < 3; ++k) floats([&](std::size_t i) { return c.positions[i][k]; });
+  if (c.hasNormals())
+    for (int k = 0; k < 3; ++k) floats([&](std::size_t i) { return c.normals[i][k]; });
+  if (c.hasIntensities()) floats([&](std::size_t i) { return c.intensities[i]; });
+  if (c.hasRings())
+    for (const std::uint16_t ring : c.rings) putUInt16(data, ring);
+  if (c.hasTimes()) floats([&](std::size_t i) { return c.times[i]; });
+  return data;
+}
+
+// The size words and the LZF data, built before the header is written so a
+// cloud too large for them leaves nothing half-written.
+std::string compressedBody(const PointCloud& c, const std::filesystem::path& path) {
+  const std::string data = columnsOf(c);
+  const std::string packed = lzfCompress(data);
+  if (data.size() > kMaxCompressedBytes || packed.size() > kMaxCompressedBytes)
+    fail(path, "binary_compressed holds at most 4 GiB; " + std::to_string(c.size()) + " points need " +
+                   std::to_string(data.size()) + " bytes (write binary)");
+  std::string body;
+  for (const std::size_t size : {packed.size(), data.size()}) {
+    const auto word = static_cast<std::uint32_t>(size);
+    body.append(reinterpret_cast<const char*>(&word), sizeof word);
   }
-  if (c.hasIntensities()) add("intensity", "4", "F");
-  if (c.hasRings()) add("ring", "2", "U");
-  if (c.hasTimes()) add("time", "4", "F");
-  out << "# .PCD v0.7 - written by tunnelslam\nVERSION 0.7\nFIELDS " << fields << "\nSIZE " << sizes << "\nTYPE "
-      << types << "\nCOUNT " << counts << "\nWIDTH " << c.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS "
-      << c.size() << "\nDATA " << (binary ? "binary" : "ascii") << "\n";
-  writeBody(out, c, binary);
+  return body + packed;
+}
+
+}  // namespace
+
+void writePcd(std::ostream& out, const PointCloud& c, PcdData data, const std::filesystem::path& path) {
+  std::string fields, sizes, types, counts;
+  for (const auto& f : outFields(c)) {
+    fields += " " + f.name;
+    sizes += " " + f.size;
+    types += " " + f.type;
+    counts += " 1";
+  }
+  const std::string compressed = data == PcdData::BinaryCompressed ? compressedBody(c, path) : std::string();
+  const char* data_name = data == PcdData::Ascii ? "ascii" : data == PcdData::Binary ? "binary" : "binary_compressed";
+  out << "# .PCD v0.7 - written by tunnelslam\nVERSION 0.7\nFIELDS" << fields << "\nSIZE" << sizes << "\nTYPE" << types
+      << "\nCOUNT" << counts << "\nWIDTH " << c.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << c.size()
+      << "\nDATA " << data_name << "\n";
+  if (data == PcdData::BinaryCompressed)
+    out.write(compressed.data(), static_cast<std::streamsize>(compressed.size()));
+  else
+    writeBody(out, c, data == PcdData::Binary);
 }
 
 }  // namespace tslam::registration::detail

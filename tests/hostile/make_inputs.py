@@ -89,6 +89,15 @@ def cloud_inputs():
     write("pcd_count_product_wrap.pcd", pcd + "COUNT 1 1 4611686018427387904\nPOINTS 1\nDATA binary\n" + "\0" * 12)
     write("pcd_points_bomb.pcd", pcd + "COUNT 1 1 1\nWIDTH 100000000\nHEIGHT 1\nPOINTS 100000000\nDATA ascii\n1 2 3\n")
     write("pcd_points_not_integer.pcd", pcd + "POINTS 1e30\nDATA binary\n")
+    # DATA binary_compressed: uint32 compressed size, uint32 uncompressed size, LZF data.
+    def compressed(points, sizes, lzf):
+        head = pcd + "COUNT 1 1 1\nWIDTH %d\nHEIGHT 1\nPOINTS %d\nDATA binary_compressed\n" % (points, points)
+        return head.encode() + u32(sizes[0]) + u32(sizes[1]) + lzf
+    one_point = b"\x0b" + b"\0" * 12  # 12 literal bytes
+    write("pcd_compressed_points_bomb.pcd", compressed(10**12, (13, 12), one_point))
+    write("pcd_compressed_expansion_bomb.pcd", compressed(10**8, (4, 12 * 10**8), b"\x00\x01\xe0\xff"))
+    write("pcd_compressed_copy_before_start.pcd", compressed(1, (4, 12), b"\x00\x01\x20\x05"))
+    write("pcd_compressed_truncated.pcd", compressed(1, (13, 12), one_point[:7]))
     ply = "ply\nformat binary_little_endian 1.0\nelement vertex %s\nproperty float x\nproperty float y\n" \
           "property float z\nend_header\n"
     write("ply_vertex_product_wrap.ply", ply % "1537228672809129302" + "\0" * 12)

@@ -5,14 +5,15 @@ tslam_add_test_suite(tslam_registration_tests
     test_features.cpp
     test_filters_normals.cpp
     test_icp.cpp
+    test_pcd_compressed.cpp
   DEPENDS tslam::registration)
+# The LZF codec's own tests reach its private header.
+target_include_directories(tslam_registration_tests PRIVATE ${PROJECT_SOURCE_DIR}/registration/src)
 
-# Our ICP against PCL's and Open3D's point-to-plane ICP, in one process on
-# the same input. The peers are optional: each is compiled in only if found.
-tslam_add_benchmark(tslam_registration_bench
-  SOURCES bench_registration.cpp
-  DEPENDS tslam::registration)
-if(TARGET tslam_registration_bench)
+# PCL, an optional peer (toolchains/install-deps.sh --peers), for the
+# benchmarks below and the binary_compressed fixture generator; never in the
+# aarch64 sysroot.
+if(NOT CMAKE_CROSSCOMPILING)
   # Debian's PCL config loads VTK, whose targets name MPI::MPI_C (a C target).
   include(CheckLanguage)
   check_language(C)
@@ -20,7 +21,26 @@ if(TARGET tslam_registration_bench)
     enable_language(C)
     find_package(MPI QUIET COMPONENTS C)
   endif()
-  find_package(PCL 1.10 QUIET COMPONENTS common kdtree search features registration)
+  find_package(PCL 1.10 QUIET COMPONENTS common io kdtree search features registration)
+endif()
+# PCL's own PCD reader and writer, for test_pcd_compressed.cpp (which skips
+# visibly without it).
+if(PCL_FOUND)
+  add_executable(tslam_pcl_pcd_convert pcl_pcd_convert.cpp)
+  target_include_directories(tslam_pcl_pcd_convert SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(tslam_pcl_pcd_convert PRIVATE ${PCL_LIBRARIES})
+  tslam_set_warnings(tslam_pcl_pcd_convert)
+  add_dependencies(tslam_registration_tests tslam_pcl_pcd_convert)
+  target_compile_definitions(tslam_registration_tests PRIVATE
+    TSLAM_PCL_PCD_CONVERT="$<TARGET_FILE:tslam_pcl_pcd_convert>")
+endif()
+
+# Our ICP against PCL's and Open3D's point-to-plane ICP, in one process on
+# the same input. The peers are optional: each is compiled in only if found.
+tslam_add_benchmark(tslam_registration_bench
+  SOURCES bench_registration.cpp
+  DEPENDS tslam::registration)
+if(TARGET tslam_registration_bench)
   if(PCL_FOUND)
     target_sources(tslam_registration_bench PRIVATE bench_peer_pcl.cpp)
     target_compile_definitions(tslam_registration_bench PRIVATE TSLAM_HAVE_PCL=1)

@@ -56,7 +56,8 @@ TEST_CASE("every cloud format round-trips its attributes") {
   for (auto [format, name] : {std::pair{reg::CloudFormat::PlyAscii, "a.ply"},
                               {reg::CloudFormat::PlyBinary, "b.ply"},
                               {reg::CloudFormat::PcdAscii, "a.pcd"},
-                              {reg::CloudFormat::PcdBinary, "b.pcd"}}) {
+                              {reg::CloudFormat::PcdBinary, "b.pcd"},
+                              {reg::CloudFormat::PcdBinaryCompressed, "c.pcd"}}) {
     INFO(name);
     reg::writeCloud(dir / name, cloud, format);
     const auto file = reg::readCloud(dir / name);
@@ -96,8 +97,8 @@ TEST_CASE("NaN and inf points are dropped and counted") {
 TEST_CASE("a truncated binary file is an error naming the file") {
   tslam::test::TempDir dir;
   const auto cloud = sampleCloud(true);
-  for (auto [format, name] :
-       {std::pair{reg::CloudFormat::PlyBinary, "t.ply"}, {reg::CloudFormat::PcdBinary, "t.pcd"}}) {
+  for (auto [format, name] : {std::pair{reg::CloudFormat::PlyBinary, "t.ply"}, {reg::CloudFormat::PcdBinary, "t.pcd"},
+                              {reg::CloudFormat::PcdBinaryCompressed, "tc.pcd"}}) {
     reg::writeCloud(dir / name, cloud, format);
     std::filesystem::resize_file(dir / name, std::filesystem::file_size(dir / name) - 7);
     const std::string what = errorOf(dir / name);
@@ -119,8 +120,7 @@ TEST_CASE("malformed headers and bodies are errors saying what is wrong") {
       {ply_head + "property float z\n", "no end_header"},
       {"ply\nformat binary_big_endian 1.0\nelement vertex 0\nend_header\n", "binary_big_endian' is not supported"},
       {"ply\nformat ascii 1.0\nelement vertex 1\nproperty list uchar int idx\nend_header\n", "list property"},
-      {"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA binary_compressed\n",
-       "binary_compressed is not supported"},
+      {"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA lzf\n", "line 6: unknown DATA 'lzf'"},
       {"VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n", "different lengths"},
       {"VERSION 0.7\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n", "no FIELDS line"},
       {"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n",

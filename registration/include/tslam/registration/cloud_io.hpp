@@ -1,6 +1,6 @@
 #pragma once
 // Reading and writing point cloud files: PLY (ascii, binary little-endian),
-// PCD (ascii, binary) and KITTI velodyne .bin (float32 x y z intensity).
+// PCD (ascii, binary, binary_compressed: PCL's LZF form) and KITTI velodyne .bin (float32 x y z intensity).
 // Points with a non-finite coordinate are dropped on reading and counted.
 #include <filesystem>
 #include <stdexcept>
@@ -10,7 +10,7 @@
 
 namespace tslam::registration {
 
-enum class CloudFormat { PlyAscii, PlyBinary, PcdAscii, PcdBinary, KittiBin };
+enum class CloudFormat { PlyAscii, PlyBinary, PcdAscii, PcdBinary, PcdBinaryCompressed, KittiBin };
 
 // A file that cannot be read or written; the message names the file and what
 // is wrong with it (and the line or byte offset where that applies).
