@@ -37,6 +37,10 @@ foreach(format ply pcd kitti)
     INCLUDES ${PROJECT_SOURCE_DIR}/registration/src DEPENDS tslam::registration)
 endforeach()
 
+# The LZF codec of PCD binary_compressed, alone (also reached through fuzz_pcd).
+tslam_add_fuzzer(fuzz_lzf SOURCE fuzz_lzf.cpp INCLUDES ${PROJECT_SOURCE_DIR}/registration/src
+  DEPENDS tslam::registration)
+
 set(text_formats g2o tum relations carmen config)
 foreach(format IN LISTS text_formats)
   list(FIND text_formats ${format} index)

@@ -106,6 +106,20 @@ void deviceSeeds(Seeds& seeds) {
   seeds.add("fuzz_xsens", one + one);
 }
 
+// fuzz_lzf's input: the uncompressed size (2 bytes) and the LZF data of a
+// compressed PCD's body (after DATA: compressed size, uncompressed size, data).
+void lzfSeed(Seeds& seeds, const fs::path& compressed_pcd) {
+  std::ifstream in(compressed_pcd, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  const std::string bytes = s.str();
+  const std::string data_line = "DATA binary_compressed\n";
+  const std::size_t at = bytes.find(data_line);
+  if (at == std::string::npos || bytes.size() < at + data_line.size() + 8) return;
+  const std::size_t body = at + data_line.size();
+  seeds.add("fuzz_lzf", bytes.substr(body + 4, 2) + bytes.substr(body + 8));
+}
+
 void cloudSeeds(Seeds& seeds, const fs::path& scratch, const std::optional<fs::path>& data) {
   namespace reg = tslam::registration;
   reg::PointCloud cloud;
@@ -121,11 +135,12 @@ void cloudSeeds(Seeds& seeds, const fs::path& scratch, const std::optional<fs::p
   const std::vector<std::tuple<reg::CloudFormat, const char*, const char*>> formats{
       {reg::CloudFormat::PlyAscii, "fuzz_ply", ".ply"},  {reg::CloudFormat::PlyBinary, "fuzz_ply", ".ply"},
       {reg::CloudFormat::PcdAscii, "fuzz_pcd", ".pcd"},  {reg::CloudFormat::PcdBinary, "fuzz_pcd", ".pcd"},
-      {reg::CloudFormat::KittiBin, "fuzz_kitti", ".bin"}};
+      {reg::CloudFormat::PcdBinaryCompressed, "fuzz_pcd", ".pcd"}, {reg::CloudFormat::KittiBin, "fuzz_kitti", ".bin"}};
   for (const auto& [format, target, extension] : formats) {
     const fs::path file = scratch / (std::string("seed") + extension);
     reg::writeCloud(file, cloud, format);
     seeds.addFile(target, file);
+    if (format == reg::CloudFormat::PcdBinaryCompressed) lzfSeed(seeds, file);
   }
 }
 

@@ -13,7 +13,7 @@ build="${1:?usage: run_fuzzers.sh BUILD_DIR SECONDS [TARGET...]}"
 seconds="${2:?usage: run_fuzzers.sh BUILD_DIR SECONDS [TARGET...]}"
 shift 2
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(ply pcd kitti g2o tum relations carmen config mcap_reader mcap_recover
+[ ${#targets[@]} -gt 0 ] || targets=(ply pcd lzf kitti g2o tum relations carmen config mcap_reader mcap_recover
                                     message_codec vlp16 slcan xsens)
 data="${TSLAM_DATA_DIR:-$here/../../../shared/data}"
 fuzz_bin="$build/tests/fuzz"
@@ -30,7 +30,7 @@ dict_of() {
   case "$1" in
     mcap_reader|mcap_recover) echo mcap ;;
     tum|relations) echo stamps ;;
-    message_codec) echo "" ;;
+    message_codec|lzf) echo "" ;;
     *) echo "$1" ;;
   esac
 }
