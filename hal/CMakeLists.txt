@@ -15,6 +15,7 @@ tslam_add_module(hal
 # Simulator and device byte codecs (sim/, codec/).
 target_sources(tslam_hal PRIVATE
   src/codec/vlp16.cpp
+  src/codec/uvc_formats.cpp
   src/codec/wheel_can.cpp
   src/codec/xsens_mt.cpp
   src/sim/reference_line.cpp
@@ -64,6 +65,9 @@ target_sources(tslam_hal PRIVATE
   src/devices/usb_monitor.cpp
   src/devices/libusb_enumerator.cpp
   src/devices/tum_rgbd.cpp
+  src/devices/v4l2_capture.cpp
+  src/devices/frame_pairing.cpp
+  src/devices/realsense_uvc.cpp
   src/devices/device_source.cpp
   src/devices/backends.cpp)
 target_link_libraries(tslam_hal PRIVATE tslam::opencv)

@@ -1,4 +1,4 @@
-foreach(flag LIBUSB LIBGPIOD REALSENSE)
+foreach(flag LIBUSB LIBGPIOD)
   if(TSLAM_HAVE_${flag})
     set(TSLAM_HAVE_${flag}_BOOL true)
   else()

@@ -15,8 +15,8 @@ std::string versionText() {
   s += "optional hardware backends compiled in:\n";
   s += std::string("  libusb (USB presence/hot-plug): ") + yesNo(build::kHaveLibusb) + "\n";
   s += std::string("  libgpiod (GPIO lines): ") + yesNo(build::kHaveLibgpiod) + "\n";
-  s += std::string("  librealsense2 (RealSense camera): ") + yesNo(build::kHaveRealsense) +
-       (build::kHaveRealsense ? "" : " (not a Debian package; install it and reconfigure)") + "\n";
+  s += "  RealSense D4xx camera: yes, over the kernel's UVC driver (V4L2), without librealsense2;\n"
+       "    intrinsics and depth scale from the configuration (the camera's calibration table is not read)\n";
   return s;
 }
 

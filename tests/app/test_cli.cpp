@@ -15,7 +15,7 @@ TEST_CASE("tunnelslam --version names the build and the optional backends") {
   const auto r = runTunnelslam("--version");
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.out, Contains("tunnelslam 0.") && Contains("build type:") && Contains("compiler:") &&
-                        Contains("libgpiod") && Contains("librealsense2"));
+                        Contains("libgpiod") && Contains("RealSense D4xx"));
 }
 
 TEST_CASE("no subcommand or an unknown one is a usage error (exit 2)") {

@@ -7,6 +7,8 @@ tslam_add_test_suite(tslam_devices_tests RUN_SERIAL_EMULATED
     test_gpio.cpp
     test_usb_monitor.cpp
     test_tum_rgbd.cpp
+    test_uvc_formats.cpp
+    test_v4l2_capture.cpp
     test_device_source.cpp
     test_live_transports.cpp
   DEPENDS tslam::hal tslam::opencv)

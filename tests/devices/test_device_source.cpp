@@ -118,14 +118,16 @@ TEST_CASE("device source: ends when every stream has ended, nothing dropped") {
   CHECK(source.droppedLate() == 0);
 }
 
-TEST_CASE("backends by name: unknown, not built in, and a TUM camera through the factory") {
+TEST_CASE("backends by name: unknown, bad settings, and a TUM camera through the factory") {
   BackendsConfig config;
   CHECK_THROWS_WITH(makeDeviceSource(config), Contains("every stream is 'sim'"));
   config.lidar = "velodyne9000";
   CHECK_THROWS_WITH(makeDeviceSource(config), Contains("backends.lidar") && Contains("velodyne9000"));
   config.lidar = "sim";
   config.camera = "realsense";
-  CHECK_THROWS_WITH(makeDeviceSource(config), Contains("librealsense2"));
+  CHECK_THROWS_WITH(makeDeviceSource(config), Contains("backends.realsense: depth intrinsics have no focal length"));
+  config.realsense.colour_format = "mjpeg";
+  CHECK_THROWS_WITH(makeDeviceSource(config), Contains("backends.realsense.colour_format: 'mjpeg'"));
   config.camera = "tum";
   CHECK_THROWS_WITH(makeDeviceSource(config), Contains("backends.tum.folder"));
   config.encoders = "slcan";

@@ -28,10 +28,8 @@ endforeach()
 # and `tunnelslam --version` lists what was compiled in.
 pkg_check_modules(LIBUSB IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(LIBGPIOD IMPORTED_TARGET libgpiod)
-find_package(realsense2 QUIET)
 set(TSLAM_HAVE_LIBUSB ${LIBUSB_FOUND})
 set(TSLAM_HAVE_LIBGPIOD ${LIBGPIOD_FOUND})
-set(TSLAM_HAVE_REALSENSE ${realsense2_FOUND})
 
 if(TSLAM_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)

@@ -45,6 +45,33 @@ void describe(ConfigVisitor& v, hal::devices::TumBackendConfig& c) {
   v.field("paced", c.paced, "deliver at the recording's rate (true) or as fast as possible");
 }
 
+void describe(ConfigVisitor& v, hal::devices::RealsenseBackendConfig& c) {
+  static const std::vector<std::string> colour_formats{"yuyv", "rgb24"};
+  v.field("depth_device", c.depth_device, "V4L2 node of the depth stream (Z16); a /dev/v4l/by-id name survives replugging");
+  v.field("colour_device", c.colour_device, "V4L2 node of the colour stream");
+  v.choice("colour_format", c.colour_format, colour_formats, "colour pixel format on the wire");
+  v.field("depth_width", c.depth_width, "depth stream width (pixels)", Range::between(1, 4096));
+  v.field("depth_height", c.depth_height, "depth stream height (pixels)", Range::between(1, 4096));
+  v.field("colour_width", c.colour_width, "colour stream width (pixels)", Range::between(1, 4096));
+  v.field("colour_height", c.colour_height, "colour stream height (pixels)", Range::between(1, 4096));
+  v.field("fps", c.fps, "frame rate requested of both streams", Range::between(1, 300));
+  v.field("depth_fx", c.depth_fx, "depth focal length x (pixels; from the camera's calibration)", Range::atLeast(0));
+  v.field("depth_fy", c.depth_fy, "depth focal length y (pixels)", Range::atLeast(0));
+  v.field("depth_cx", c.depth_cx, "depth principal point x (pixels)", Range::atLeast(0));
+  v.field("depth_cy", c.depth_cy, "depth principal point y (pixels)", Range::atLeast(0));
+  v.field("colour_fx", c.colour_fx, "colour focal length x (pixels)", Range::atLeast(0));
+  v.field("colour_fy", c.colour_fy, "colour focal length y (pixels)", Range::atLeast(0));
+  v.field("colour_cx", c.colour_cx, "colour principal point x (pixels)", Range::atLeast(0));
+  v.field("colour_cy", c.colour_cy, "colour principal point y (pixels)", Range::atLeast(0));
+  v.field("depth_scale_m", c.depth_scale_m, "metres per Z16 depth unit", Range::positive());
+  v.field("T_colour_depth_xyz_rpy", c.T_colour_depth_xyz_rpy, 6,
+          "depth camera's pose in the colour camera's frame [x y z roll pitch yaw] (m, rad)");
+  v.field("pair_tolerance_s", c.pair_tolerance_s, "depth and colour frames paired when this close",
+          Range::positive());
+  v.field("stale_timeout_s", c.stale_timeout_s, "no paired frame for this long: the camera is stale",
+          Range::positive());
+}
+
 void describe(ConfigVisitor& v, hal::devices::GpioBackendConfig& c) {
   v.field("chip", c.chip, "GPIO chip of the radiation probe's pulse line (backend 'gpio')");
   v.field("radiation_line", c.radiation_line, "line offset of the probe's pulse output", Range::between(0, 1023));
@@ -67,6 +94,7 @@ void describe(ConfigVisitor& v, BackendsConfig& c) {
   v.section("imu_serial", "Xsens MT on a serial line (imu: xsens)", [&] { describe(v, c.imu_serial); });
   v.section("vlp16", "Velodyne VLP-16 over UDP (lidar: vlp16)", [&] { describe(v, c.vlp16); });
   v.section("tum", "TUM RGB-D file sequence (camera: tum)", [&] { describe(v, c.tum); });
+  v.section("realsense", "RealSense D4xx over the UVC driver (camera: realsense)", [&] { describe(v, c.realsense); });
   v.section("gpio", "radiation probe pulses on GPIO (radiation: gpio)", [&] { describe(v, c.gpio); });
 }
 

@@ -2,8 +2,11 @@
 
 #include <cmath>
 
+#include "tslam/geometry/rotation.hpp"
+
 #include "tslam/hal/devices/can_encoders.hpp"
 #include "tslam/hal/devices/gpio.hpp"
+#include "tslam/hal/devices/realsense_uvc.hpp"
 #include "tslam/hal/devices/slcan.hpp"
 #include "tslam/hal/devices/socketcan.hpp"
 #include "tslam/hal/devices/tum_rgbd.hpp"
@@ -83,11 +86,28 @@ std::unique_ptr<DeviceStream> lidar(const BackendsConfig& c) {
   return asStream<LidarScan>("lidar", std::make_unique<Vlp16UdpLidar>(config));
 }
 
+std::unique_ptr<DeviceStream> realsense(const RealsenseBackendConfig& c) {
+  RealsenseUvcConfig config;
+  config.depth = {c.depth_device, codec::uvc::PixelFormat::z16, c.depth_width, c.depth_height, c.fps, 4};
+  if (c.colour_format != "yuyv" && c.colour_format != "rgb24")
+    throw DeviceError("backends.realsense.colour_format: '" + c.colour_format + "' (yuyv or rgb24)");
+  const auto colour_format = c.colour_format == "yuyv" ? codec::uvc::PixelFormat::yuyv : codec::uvc::PixelFormat::rgb24;
+  config.colour = {c.colour_device, colour_format, c.colour_width, c.colour_height, c.fps, 4};
+  config.depth_intrinsics = {c.depth_width, c.depth_height, c.depth_fx, c.depth_fy, c.depth_cx, c.depth_cy, c.depth_scale_m};
+  config.colour_intrinsics = {c.colour_width, c.colour_height, c.colour_fx, c.colour_fy, c.colour_cx, c.colour_cy,
+                              c.depth_scale_m};
+  config.T_colour_depth = geometry::poseFromXyzRpy(c.T_colour_depth_xyz_rpy);
+  config.pair_tolerance = fromSeconds(c.pair_tolerance_s);
+  config.stale_timeout = fromSeconds(c.stale_timeout_s);
+  try {
+    return asStream<RgbdFrame>("camera", std::make_unique<RealsenseUvcCamera>(config));
+  } catch (const DeviceError& e) {
+    throw DeviceError(std::string("backends.") + e.what());
+  }
+}
+
 std::unique_ptr<DeviceStream> camera(const BackendsConfig& c) {
-  if (c.camera == "realsense")
-    throw DeviceError(
-        "backends.camera: 'realsense' needs librealsense2, which this build does not have "
-        "(it is not a Debian package: install it and reconfigure)");
+  if (c.camera == "realsense") return realsense(c.realsense);
   TumRgbdConfig config;
   config.folder = c.tum.folder;
   config.fx = c.tum.fx;

@@ -43,6 +43,24 @@ struct TumBackendConfig {
   bool paced = true;  // at the recording's rate, like a live camera
 };
 
+// backend 'realsense': a D4xx over the kernel's UVC driver (realsense_uvc.hpp).
+// Its calibration is not read from the camera: intrinsics, extrinsics and
+// depth scale are set here (e.g. from `rs-enumerate-devices -c`).
+struct RealsenseBackendConfig {
+  std::string depth_device = "/dev/video0";   // the Z16 node
+  std::string colour_device = "/dev/video4";  // the YUYV/RGB24 node
+  std::string colour_format = "yuyv";         // yuyv | rgb24
+  int depth_width = 640, depth_height = 480;
+  int colour_width = 640, colour_height = 480;
+  int fps = 30;
+  double depth_fx = 0, depth_fy = 0, depth_cx = 0, depth_cy = 0;  // pixels; 0: not set (an error)
+  double colour_fx = 0, colour_fy = 0, colour_cx = 0, colour_cy = 0;
+  double depth_scale_m = 0.001;  // metres per Z16 unit
+  std::vector<double> T_colour_depth_xyz_rpy{0, 0, 0, 0, 0, 0};  // depth camera in the colour frame (m, rad)
+  double pair_tolerance_s = 0.010;
+  double stale_timeout_s = 0.5;
+};
+
 struct GpioBackendConfig {
   std::string chip = "gpiochip0";  // backend 'gpio' for the radiation probe
   int radiation_line = 17;
@@ -54,12 +72,13 @@ struct BackendsConfig {
   std::string encoders = "sim";   // sim | slcan | socketcan
   std::string imu = "sim";        // sim | xsens
   std::string lidar = "sim";      // sim | vlp16
-  std::string camera = "sim";     // sim | tum | realsense (only when built with librealsense2)
+  std::string camera = "sim";     // sim | tum | realsense
   std::string radiation = "sim";  // sim | gpio
   CanBackendConfig can;
   ImuSerialBackendConfig imu_serial;
   Vlp16BackendConfig vlp16;
   TumBackendConfig tum;
+  RealsenseBackendConfig realsense;
   GpioBackendConfig gpio;
   double max_latency_s = 0.2;  // longest the merge waits for a quiet device
 };
