@@ -8,6 +8,7 @@ tslam_add_module(survey
     src/scan_sequence.cpp
     src/field_log.cpp
     src/log_results.cpp
+    src/survey_map.cpp
     src/resume.cpp
     src/scan_poses.cpp
     src/sim_files.cpp

@@ -7,6 +7,7 @@ tslam_add_test_suite(tslam_app_tests
     test_keyframes.cpp
     test_fault_tolerance.cpp
     test_survey.cpp
+    test_map_consistency.cpp
     test_feature_fallback.cpp
     test_loop_closure.cpp
     test_cli_eval.cpp

@@ -1,6 +1,7 @@
 // The pipeline end to end on a short simulated stretch of the ring: a few
 // hundred metres with a section door. The full-ring figures are benchmarks.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -75,6 +76,10 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
   CHECK(s.error->at("ggo").max_m < 0.50);
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
   CHECK(s.error->at("ggo").rms_m < s.error->at("sms").rms_m);
+  // The consistency figure needs no truth: scored on the final map, and said.
+  CHECK(s.map_consistency.points_scored > 1000);
+  CHECK(std::isfinite(s.map_consistency.mean_entropy));
+  CHECK_THAT(formatSummary(s), Catch::Contains("map entropy"));
   for (const char* file : {"trajectory_ekf.tum", "trajectory_sms.tum", "trajectory_ggo.tum", "graph.g2o",
                            "summary.json", "keyframes.csv", "radiation_readings.csv", "config.yaml"})
     CHECK(std::filesystem::exists(dir / file));

@@ -1,8 +1,6 @@
 #include "tslam/app/log_results.hpp"
 
-#include <filesystem>
-
-#include "tslam/app/export/reconstruction.hpp"
+#include "tslam/app/survey_map.hpp"
 #include "tslam/hal/log/viewer_channels.hpp"
 
 namespace tslam::app {
@@ -56,28 +54,13 @@ std::vector<hal::log::SceneLines> graphLines(const graph::PoseGraph& graph) {
   return {odometry, loops, anchors};
 }
 
-std::vector<Eigen::Vector3f> mapPoints(const Pipeline& pipeline) {
-  std::vector<std::filesystem::path> files;
-  eval::Trajectory trajectory;
-  for (const KeyframeRecord& kf : pipeline.keyframes()) {
-    const std::filesystem::path file = pipeline.store().pathOf(kf.id);
-    if (pipeline.store().folder().empty() || !std::filesystem::exists(file)) continue;
-    files.push_back(file);
-    trajectory.push_back({kf.stamp, pipeline.graph().estimate(kf.id)});
-  }
-  if (files.empty()) return {};  // a memory-only store keeps no clouds to merge
-  exports::ReconstructionOptions options;
-  options.voxel_m = kMapVoxel_m;
-  return exports::mergeKeyframeClouds(files, trajectory, options).cloud.positions;
-}
-
 void logFinalResults(hal::log::Recorder& recorder, const ResultChannels& c, const Pipeline& pipeline) {
   const hal::Time end = pipeline.keyframes().back().stamp;
   std::vector<Eigen::Isometry3d> poses;
   for (const KeyframeRecord& kf : pipeline.keyframes()) poses.push_back(pipeline.graph().estimate(kf.id));
   recorder.record(c.trajectory, end, hal::log::posesJson(end, kWorldFrame, poses));
   recorder.record(c.graph, end, hal::log::sceneJson(end, kWorldFrame, graphLines(pipeline.graph())));
-  recorder.record(c.map, end, hal::log::mapCdr(end, kWorldFrame, mapPoints(pipeline)));
+  recorder.record(c.map, end, hal::log::mapCdr(end, kWorldFrame, surveyMap(pipeline, kMapVoxel_m)));
 }
 
 }  // namespace

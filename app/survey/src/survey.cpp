@@ -21,6 +21,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The map the consistency figure scores: map.ply's voxels.
+constexpr double kConsistencyVoxel_m = 0.1;
+
 double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 double peakRssMiB() {
@@ -264,6 +267,7 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   summary.timing = pipeline.timing();
   summary.realtime_factor = summary.processing_s > 0 ? summary.duration_s / summary.processing_s : 0.0;
   if (input.ground_truth) summary.error = scoreAgainstTruth(pipeline, input.ground_truth);
+  summary.map_consistency = mapConsistency(surveyMap(pipeline, kConsistencyVoxel_m));
   summary.health = input.source->health();
   summary.peak_rss_mib = peakRssMiB();
   writeSummary(options.out_dir / "summary.json", summary);
@@ -326,6 +330,11 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
                         {"rejected_gate", d.rejected_gate},
                         {"rejected_ambiguous", d.rejected_ambiguous},
                         {"covariance_failures", d.covariance_failures}};
+  const auto& m = s.map_consistency;
+  j["map_consistency"] = {{"mean_entropy", std::isfinite(m.mean_entropy) ? nlohmann::json(m.mean_entropy) : nlohmann::json()},
+                          {"points_scored", m.points_scored},
+                          {"radius_m", m.radius_m},
+                          {"planar", m.planar}};
   j["processing_s"] = s.processing_s;
   j["source_s"] = s.source_s;
   j["realtime_factor"] = s.realtime_factor;
@@ -359,7 +368,14 @@ std::string formatSummary(const SurveySummary& s) {
   const auto& d = s.pipeline.distant_loops;
   o << "  distant loops   " << d.accepted << " closed, " << d.searches << " searches, " << d.candidates
     << " candidates, " << d.rejected_fitness << " poor fit, " << d.rejected_off_place << " off their place, "
-    << d.rejected_gate << " outside the gate, " << d.rejected_ambiguous << " ambiguous\n";
+    << d.rejected_gate << " outside the gate, " << d.rejected_ambiguous << " ambiguous"
+    << (s.loop_closures == 0 ? " (no loop closed: the map holds by odometry, scan matching and doors alone)" : "")
+    << "\n";
+  const auto& m = s.map_consistency;
+  if (m.points_scored > 0)
+    o << "  map entropy     " << std::setprecision(3) << m.mean_entropy << std::setprecision(2) << " (mean over "
+      << m.points_scored << " points, " << m.radius_m << " m neighbourhoods" << (m.planar ? ", in the plane" : "")
+      << "; lower is sharper, a map drawn twice raises it)\n";
   o << "  doors           " << s.doors.anchored << " anchored, " << s.doors.detections << " detections, "
     << s.doors.rejected << " rejected, " << s.doors.missed << " missed\n";
   o << "  SMS rejected    " << s.pipeline.sms_rejected_failed << " failed, " << s.pipeline.sms_rejected_ekf

@@ -13,6 +13,7 @@
 
 #include "tslam/app/config.hpp"
 #include "tslam/app/pipeline.hpp"
+#include "tslam/app/survey_map.hpp"
 #include "tslam/app/resume.hpp"
 #include "tslam/hal/source.hpp"
 
@@ -43,6 +44,7 @@ struct SurveySummary {
   int segment = 0;                        // 0, or the how-manieth resume of an interrupted survey
   std::vector<hal::StreamHealth> health;  // each stream's state at the end
   std::optional<std::map<std::string, TrajectoryError>> error;  // ekf / sms / ggo, when ground truth exists
+  MapConsistency map_consistency;  // of the final map, with or without ground truth
 };
 
 struct SurveyOptions {
