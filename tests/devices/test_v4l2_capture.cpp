@@ -23,7 +23,8 @@ TEST_CASE("v4l2: a missing node and a non-video node name the device and the fai
   CHECK_THROWS_WITH(missing.open(), Catch::Contains("v4l2 /dev/tslam-no-such-video: open: No such file"));
   CHECK_FALSE(missing.isOpen());
   V4l2Capture null_device({"/dev/null", uvc::PixelFormat::yuyv, 640, 480, 30, 4});
-  CHECK_THROWS_WITH(null_device.open(), Catch::Contains("v4l2 /dev/null: VIDIOC_QUERYCAP: Inappropriate ioctl"));
+  // ENOTTY natively; the errno text is left open for emulators that map unknown ioctls differently.
+  CHECK_THROWS_WITH(null_device.open(), Catch::Contains("v4l2 /dev/null: VIDIOC_QUERYCAP: "));
   CHECK_FALSE(null_device.isOpen());
   const ReadResult<V4l2Frame> read = null_device.read(std::chrono::milliseconds(1));
   CHECK(read.status == ReadStatus::disconnected);

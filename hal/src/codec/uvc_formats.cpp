@@ -120,8 +120,8 @@ Decoded<std::vector<std::uint16_t>> alignDepthToColour(const std::vector<std::ui
   if (c.width <= 0 || c.height <= 0 || d.fx <= 0 || d.fy <= 0 || c.fx <= 0 || c.fy <= 0)
     return Result::failure("colour or depth intrinsics without a size or focal length");
   std::vector<std::uint16_t> aligned(static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height), 0);
-  // Colour depth in the depth image's units: the transform changes the
-  // range, so the value is rescaled through metres.
+  // Output values are in the colour intrinsics' depth units: the range
+  // changes with the transform, so each value goes through metres.
   for (int v = 0; v < d.height; ++v) {
     for (int u = 0; u < d.width; ++u) {
       const std::uint16_t units = depth[static_cast<std::size_t>(v) * static_cast<std::size_t>(d.width) + static_cast<std::size_t>(u)];
