@@ -15,7 +15,7 @@ CROSS_TIMEOUT ?= 3600
 # tests/devices/CMakeLists.txt); the rest two at a time.
 CROSS_TEST_JOBS ?= 2
 
-.PHONY: deps build demo test asan fuzz format clean cross-deps cross-build cross-test cross-ci
+.PHONY: deps build demo test asan test-asan fuzz format clean cross-deps cross-build cross-test cross-ci
 
 deps:
 	toolchains/install-deps.sh
@@ -34,6 +34,18 @@ test: build
 
 asan:
 	$(MAKE) test PRESET=asan
+
+# The fast module suites under AddressSanitizer + UBSan (the asan preset; CI
+# runs it after `make test`): the readers, codecs, log, ROS 2 bags, graph and
+# estimation, and the hostile inputs, not the survey-length suites
+# (*_survey_tests, pipeline, app). ASAN_SUITES: tslam_<name>_tests to run.
+ASAN_SUITES ?= hal log ros2 carmen registration graph estimation hostile
+empty :=
+space := $(empty) $(empty)
+test-asan: deps
+	cmake --preset asan
+	cmake --build --preset asan -j $(JOBS) --target tunnelslam $(ASAN_SUITES:%=tslam_%_tests)
+	ctest --preset asan -R '^tslam_($(subst $(space),|,$(strip $(ASAN_SUITES))))_tests: '
 
 # Each libFuzzer target (tests/fuzz) for FUZZ_S seconds, clang with ASan +
 # UBSan (the fuzz preset); fails on any finding. FUZZ_TARGETS: a subset

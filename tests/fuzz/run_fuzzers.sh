@@ -14,7 +14,7 @@ seconds="${2:?usage: run_fuzzers.sh BUILD_DIR SECONDS [TARGET...]}"
 shift 2
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(ply pcd lzf kitti g2o tum relations carmen config mcap_reader mcap_recover
-                                    message_codec vlp16 slcan xsens)
+                                    message_codec ros2_cdr bag_source vlp16 slcan xsens)
 data="${TSLAM_DATA_DIR:-$here/../../../shared/data}"
 fuzz_bin="$build/tests/fuzz"
 seeds="$build/fuzz-seeds"
@@ -28,9 +28,9 @@ add_inputs() {  # target, glob
 add_inputs mcap_reader '*.mcap'; add_inputs mcap_recover '*.mcap'; add_inputs pcd '*.pcd'; add_inputs ply '*.ply'
 dict_of() {
   case "$1" in
-    mcap_reader|mcap_recover) echo mcap ;;
+    mcap_reader|mcap_recover|bag_source) echo mcap ;;
     tum|relations) echo stamps ;;
-    message_codec|lzf) echo "" ;;
+    message_codec|lzf|ros2_cdr) echo "" ;;
     *) echo "$1" ;;
   esac
 }
