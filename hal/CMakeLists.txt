@@ -63,6 +63,7 @@ target_sources(tslam_hal PRIVATE
   src/devices/gpio.cpp
   src/devices/gpiod_chip.cpp
   src/devices/usb_monitor.cpp
+  src/devices/usb_guard.cpp
   src/devices/libusb_enumerator.cpp
   src/devices/tum_rgbd.cpp
   src/devices/v4l2_capture.cpp

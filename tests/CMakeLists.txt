@@ -2,7 +2,7 @@
 # test. A test that cannot run here (missing data, missing kernel feature)
 # prints a line starting with "TSLAM-SKIP:" and CTest reports it skipped.
 
-add_library(tslam_test_support STATIC support/catch_main.cpp support/test_support.cpp)
+add_library(tslam_test_support STATIC support/catch_main.cpp support/test_support.cpp support/child_process.cpp)
 target_include_directories(tslam_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(tslam_test_support PUBLIC Catch2::Catch2)
 # In the cross build the spawned tunnelslam is an aarch64 binary: it runs

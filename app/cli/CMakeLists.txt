@@ -25,6 +25,7 @@ add_executable(tunnelslam
   cmd_eval.cpp
   cmd_graph.cpp
   cmd_log.cpp
+  cmd_record.cpp
   cmd_version.cpp)
 target_include_directories(tunnelslam PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tunnelslam PRIVATE tslam::app CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -322,61 +322,7 @@ void addRecover(CLI::App& log) {
   });
 }
 
-struct RecordArgs {
-  std::string config_file, out_dir = "tunnelslam-record";
-  double duration_s = -1;
-};
-
-// Every backend must be the simulator for now.
-void runRecord(const RecordArgs& args) {
-  Config config;
-  if (!args.config_file.empty()) {
-    try {
-      config = loadConfig(args.config_file);
-    } catch (const ConfigError& e) {
-      throw CommandFailure(std::string("invalid configuration:\n") + e.what());
-    }
-  }
-  const auto& b = config.backends;
-  const std::vector<std::pair<std::string, std::string>> backends{
-      {"encoders", b.encoders}, {"imu", b.imu}, {"lidar", b.lidar}, {"camera", b.camera}, {"radiation", b.radiation}};
-  for (const auto& [device, backend] : backends)
-    if (backend != "sim")
-      throw CommandFailure("record: backends." + device + " = " + backend +
-                           ": only the simulator's streams can be recorded without the pipeline for now");
-  if (args.duration_s >= 0) config.sim.duration_s = args.duration_s;
-  if (config.sim.lidar.output == "scans") config.sim.lidar.output = "packets";  // raw: lossless, decoded on replay
-  const fs::path path = hal::log::logFilePath(config.log, args.out_dir, hal::log::utcCompactNow());
-  try {
-    hal::sim::Simulator simulator(config.sim);
-    std::cout << "record: backends encoders=" << config.backends.encoders << " imu=" << config.backends.imu
-              << " lidar=" << config.backends.lidar << " camera=" << config.backends.camera
-              << " radiation=" << config.backends.radiation << ", " << config.sim.duration_s << " s\n";
-    const auto stats = recordSource(simulator, path, config.log, simulatorSite(simulator));
-    std::cout << formatRecorderStats(stats);
-    if (stats.stopped) throw CommandFailure("record: " + stats.stop_reason);
-  } catch (const std::invalid_argument& e) {
-    throw CommandFailure(std::string("invalid simulator configuration: ") + e.what());
-  }
-}
-
 }  // namespace
-
-void addRecordCommand(CLI::App& app) {
-  auto args = std::make_shared<RecordArgs>();
-  auto* cmd = app.add_subcommand(
-      "record", "record the configured backends' sensor streams to a field log (MCAP) without running SLAM");
-  cmd->add_option("--config", args->config_file, "configuration file: its `backends`, `sim` and `log` sections")
-      ->type_name("FILE")
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--out", args->out_dir, "folder of the log, unless log.folder is set")
-      ->check(kOutputPath)
-      ->type_name("DIR")
-      ->capture_default_str();
-  cmd->add_option("--duration", args->duration_s, "seconds of simulated survey, overrides sim.duration_s")
-      ->check(kNonNegative);
-  cmd->callback([args] { runRecord(*args); });
-}
 
 void addLogCommand(CLI::App& app) {
   auto* log = app.add_subcommand("log", "field logs (MCAP): info, export, recover");

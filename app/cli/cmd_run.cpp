@@ -17,6 +17,7 @@
 #include "tslam/app/scan_sequence.hpp"
 #include "tslam/app/resume.hpp"
 #include "tslam/app/service.hpp"
+#include "tslam/app/site.hpp"
 #include "tslam/app/survey.hpp"
 #include "tslam/hal/carmen/carmen_log.hpp"
 #include "tslam/hal/devices/backends.hpp"
@@ -32,6 +33,17 @@ void onStopSignal(int) {
   if (g_stop_requested.exchange(true)) _exit(130);  // a second signal: exit at once
 }
 
+}  // namespace
+
+const std::atomic<bool>& stopFlag() noexcept { return g_stop_requested; }
+
+void installStopSignals() {
+  std::signal(SIGINT, onStopSignal);
+  std::signal(SIGTERM, onStopSignal);
+}
+
+namespace {
+
 void printProgress(double fraction) {
   constexpr int kWidth = 40;
   const int filled = static_cast<int>(fraction * kWidth);
@@ -46,6 +58,7 @@ struct RunArgs {
   std::string world;
   std::string replay;
   std::string carmen;
+  std::string site;
   CarmenReplayOptions carmen_replay;
   std::string bag;
   std::string kitti;
@@ -72,7 +85,44 @@ Config configFor(const RunArgs& args) {
   if (!args.world.empty()) config.sim.world = args.world;
   if (args.duration_s >= 0) config.sim.duration_s = args.duration_s;
   if (!args.out_dir.empty()) config.run.out_dir = args.out_dir;
+  if (!args.site.empty()) config.site = args.site;
   return config;
+}
+
+// The site a field log (--replay) or a bag (--bag) recorded, if it did.
+std::optional<SiteInfo> recordedSite(const std::string& option, const std::string& log) {
+  try {
+    return readSite(hal::log::McapReader(log));
+  } catch (const std::exception& e) {
+    throw CommandFailure(option + ": " + e.what());
+  }
+}
+
+// The site the run uses, set in options: the operator's (--site, or the
+// config's `site:`) wins, with a warning when a replayed log recorded
+// another; else a replay's (or a bag's) recorded one; a simulated run brings its
+// world's (runSimulatedSurvey); a live or CARMEN run without one has none.
+void chooseSite(const Config& config, const RunArgs& args, SurveyOptions& options) {
+  std::optional<SiteInfo> given;
+  if (!config.site.empty()) {
+    try {
+      given = loadSite(config.site);
+    } catch (const ConfigError& e) {
+      throw CommandFailure(std::string("invalid site file:\n") + e.what());
+    }
+  }
+  const std::string& log = args.replay.empty() ? args.bag : args.replay;
+  const auto recorded = log.empty() ? std::nullopt : recordedSite(args.replay.empty() ? "--bag" : "--replay", log);
+  if (given && recorded && !sameSite(*given, *recorded))
+    std::cerr << "warning: the site " << config.site << " (" << describeSite(*given) << ") differs from the one " << log
+              << " recorded (" << describeSite(*recorded) << "): anchoring to " << config.site << "\n";
+  if (given) {
+    options.site = given;
+    options.site_source = config.site;
+  } else if (recorded) {
+    options.site = recorded;
+    options.site_source = "recorded in " + log;
+  }
 }
 
 // The run's outputs are already on disk: an export failure is reported
@@ -96,15 +146,17 @@ std::unique_ptr<hal::devices::DeviceSource> openLiveDevices(const Config& config
   }
 }
 
-// On the robot: the live devices the backends section names. A stop request
-// (Ctrl-C, SIGTERM) ends reading; what is queued is still processed.
+// On the robot: the live devices the backends section names, at the site's
+// station and doors (options.site; none: nothing anchors). A stop request
+// (Ctrl-C, SIGTERM) ends reading; what is queued is still processed, and the
+// survey can go on with --resume.
 SurveySummary runLiveSurvey(const Config& config, hal::devices::DeviceSource& source, const SurveyOptions& options) {
   SurveyInput input;
   input.name = "live";
   input.source = &source;
   input.expected_duration_s = config.run.duration_s;
   SurveyOptions live = options;
-  live.stop = nullptr;  // the source ends itself after finish(), so queued data is not lost
+  live.drain_on_stop = true;  // the source ends itself after finish(), so queued data is not lost
   return runSurvey(config, input, live);
 }
 
@@ -232,8 +284,7 @@ void prepareOutputFolder(const std::filesystem::path& out_dir, bool overwrite, b
 void runCommand(const RunArgs& args) {
   Config config = configFor(args);
   prepareOutputFolder(config.run.out_dir, args.overwrite, args.resume);
-  std::signal(SIGINT, onStopSignal);
-  std::signal(SIGTERM, onStopSignal);
+  installStopSignals();
   SurveyOptions options;
   options.out_dir = config.run.out_dir;
   options.stop = &g_stop_requested;
@@ -252,7 +303,13 @@ void runCommand(const RunArgs& args) {
       throw CommandFailure("self-test failed: " + failure->name + ": " + failure->detail);
   }
   options.heartbeat = [&onboard, source = live.get()] { onboard.heartbeat(source); };
-  const auto recorder = startRunLog(config, args.replay.empty() ? args.bag : args.replay, options);  // log.enabled: records through options.tap
+  chooseSite(config, args, options);
+  const bool simulated = !live && args.replay.empty() && args.carmen.empty() && args.bag.empty() &&
+                         args.kitti.empty() && args.scans.empty();
+  std::optional<SiteInfo> logged_site = options.site;
+  if (!logged_site && simulated && config.log.enabled) logged_site = simulatorSite(hal::sim::Simulator(config.sim));
+  const auto recorder =
+      startRunLog(config, simulated, logged_site, options);  // log.enabled: records through options.tap
   onboard.started(options.resume ? "surveying (resumed)" : "surveying");
   SurveySummary summary;
   {
@@ -334,6 +391,11 @@ void addRunCommand(CLI::App& app) {
                   "repeatable")
       ->type_name("KIND=NAME")
       ->needs(bag);
+  cmd->add_option("--site", args->site,
+                  "site file (station, doors, monitors; docs/formats.md), overrides the config's `site:`; "
+                  "a replay's recorded site yields to it, with a warning when they differ")
+      ->type_name("FILE")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
   cmd->add_flag("--no-export", args->no_export,
                 "skip `tunnelslam export` (radiation map, plots, report.html) at the end");

@@ -75,9 +75,10 @@ void addSimCommand(CLI::App& app) {
     try {
       sim::Simulator s(config.sim);
       writeSimulatorFiles(s, o->out);
-      std::cout << "sim: " << config.sim.world << " world, " << config.sim.duration_s << " s, seed " << config.sim.seed
-                << ": wrote groundtruth.tum, landmarks.yaml, monitors.csv, monitors_truth.csv, world.yaml to " << o->out
-                << "\n";
+      std::cout
+          << "sim: " << config.sim.world << " world, " << config.sim.duration_s << " s, seed " << config.sim.seed
+          << ": wrote groundtruth.tum, landmarks.yaml, monitors.csv, monitors_truth.csv, world.yaml, site.yaml to "
+          << o->out << "\n";
       if (!o->log.empty()) {
         const auto stats = recordSource(s, o->log, config.log, simulatorSite(s));
         std::cout << formatRecorderStats(stats);

@@ -13,7 +13,7 @@ std::string versionText() {
   s += std::string("compiler: ") + build::kCompiler + "\n";
   s += std::string("target: ") + build::kTargetArch + "\n";
   s += "optional hardware backends compiled in:\n";
-  s += std::string("  libusb (USB presence/hot-plug): ") + yesNo(build::kHaveLibusb) + "\n";
+  s += std::string("  libusb (USB presence of backends.usb devices): ") + yesNo(build::kHaveLibusb) + "\n";
   s += std::string("  libgpiod (GPIO lines): ") + yesNo(build::kHaveLibgpiod) + "\n";
   s += "  RealSense D4xx camera: yes, over the kernel's UVC driver (V4L2), without librealsense2;\n"
        "    intrinsics and depth scale from the configuration (the camera's calibration table is not read)\n";

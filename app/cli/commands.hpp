@@ -3,6 +3,7 @@
 // cmd_*.cpp file. A command reports failure by throwing CommandFailure (or
 // any std::exception); main() turns that into a message and an exit code.
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <stdexcept>
 
 namespace tslam::app::cli {
@@ -32,7 +33,7 @@ void addRegisterCommand(CLI::App& app);
 void addEvalCommand(CLI::App& app);
 void addGraphCommand(CLI::App& app);
 void addLogCommand(CLI::App& app);
-void addRecordCommand(CLI::App& app);  // in cmd_log.cpp
+void addRecordCommand(CLI::App& app);
 // Returns the `bench` parent; bench subcommands are added to it.
 CLI::App& addBenchCommand(CLI::App& app);
 void addBenchEstimationCommand(CLI::App& bench);
@@ -41,6 +42,11 @@ void addCalibrateCommand(CLI::App& app);  // and its bench below
 void addBenchCalibrationCommand(CLI::App& bench);
 
 std::string versionText();
+
+// Ctrl-C and SIGTERM ask the running command to stop cleanly (stopFlag()
+// turns true); a second signal exits at once (130). In cmd_run.cpp.
+void installStopSignals();
+const std::atomic<bool>& stopFlag() noexcept;
 
 // Option checks whose message says what is wanted ("--duration: must be > 0,
 // got 0") and refuse NaN and infinities. CLI11 2.1's PositiveNumber prints

@@ -23,6 +23,7 @@ tslam_add_module(config
     src/config_sim.cpp
     src/config_yaml.cpp
     src/profiles.cpp
+    src/site.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/generated/profile_texts.cpp
   DEPENDS tslam::pipeline tslam::hal
   PRIVATE_DEPENDS yaml-cpp)

@@ -19,10 +19,7 @@ tslam_add_test_suite(tslam_app_tests
     test_evaluation.cpp
     test_service.cpp
     test_service_run.cpp
+    test_site.cpp
   DEPENDS tslam::app)
 add_dependencies(tslam_app_tests tunnelslam)
-# test_service_run.cpp spawns tunnelslam itself: under the cross build's emulator.
-string(JOIN " " tslam_test_emulator ${CMAKE_CROSSCOMPILING_EMULATOR})
-set_property(SOURCE test_service_run.cpp APPEND PROPERTY COMPILE_DEFINITIONS
-  "TSLAM_SERVICE_EXE=\"$<TARGET_FILE:tunnelslam>\"" "TSLAM_TEST_EMULATOR=\"${tslam_test_emulator}\"")
 target_link_libraries(tslam_app_tests PRIVATE nlohmann_json::nlohmann_json)

@@ -72,7 +72,7 @@ Eigen::Isometry3d robotAt(double x) { return Eigen::Isometry3d(Eigen::Translatio
 std::vector<KnownDoor> doorsAt(std::initializer_list<double> xs) {
   std::vector<KnownDoor> doors;
   int i = 0;
-  for (double x : xs) doors.push_back({"door-" + std::to_string(++i), robotAt(x), 0.4});
+  for (double x : xs) doors.push_back({"door-" + std::to_string(++i), robotAt(x), 0.4, 0.0, 0.0});
   return doors;
 }
 

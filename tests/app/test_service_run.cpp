@@ -2,14 +2,13 @@
 // writes the outputs (stopped_early) and tells systemd READY / WATCHDOG /
 // STOPPING over a real notify socket; a second signal exits at once; a failed
 // self-test exits 1 naming the device; --resume continues an interrupted
-// survey from its checkpoint.
-#include <fcntl.h>
+// survey from its checkpoint, and so does the unit's own command line when
+// systemd starts it again.
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/un.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cstring>
@@ -19,6 +18,8 @@
 #include <sstream>
 #include <thread>
 
+#include "child_process.hpp"
+#include "emulation.hpp"
 #include "test_support.hpp"
 #include "tslam/app/evaluation.hpp"
 #include "tslam/app/resume.hpp"
@@ -28,66 +29,6 @@ using namespace std::chrono_literals;
 using namespace tslam;
 
 namespace {
-
-// The command line of the built tunnelslam: under the cross build's emulator
-// (qemu-aarch64 -L SYSROOT) when there is one, as a spawned aarch64 binary
-// cannot run on the host by itself.
-std::vector<std::string> tunnelslamCommand() {
-  std::vector<std::string> command;
-  std::istringstream emulator(TSLAM_TEST_EMULATOR);
-  for (std::string word; emulator >> word;) command.push_back(word);
-  command.emplace_back(TSLAM_SERVICE_EXE);
-  return command;
-}
-
-class Child {
- public:
-  Child(const std::vector<std::string>& args, const fs::path& log, std::vector<std::string> env = {}) {
-    std::vector<std::string> argv = tunnelslamCommand();
-    argv.insert(argv.end(), args.begin(), args.end());
-    pid_ = ::fork();
-    REQUIRE(pid_ >= 0);
-    if (pid_ == 0) {
-      for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
-      const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(out, STDOUT_FILENO);
-      ::dup2(out, STDERR_FILENO);
-      std::vector<char*> raw;
-      for (auto& a : argv) raw.push_back(a.data());
-      raw.push_back(nullptr);
-      ::execvp(raw[0], raw.data());
-      ::_exit(127);
-    }
-  }
-  ~Child() {
-    if (pid_ > 0 && !status_) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
-  void signal(int sig) const { ::kill(pid_, sig); }
-  // The exit code (128 + signal when killed), or nullopt if still running after `timeout`.
-  std::optional<int> wait(std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!status_) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        break;
-      }
-      if (std::chrono::steady_clock::now() > deadline) break;
-      std::this_thread::sleep_for(20ms);
-    }
-    return status_;
-  }
-
- private:
-  pid_t pid_ = -1;
-  std::optional<int> status_;
-};
 
 // Waits until `done` holds or `timeout` passes.
 template <class Predicate>
@@ -146,16 +87,34 @@ std::size_t countStartingWith(const std::vector<std::string>& messages, const st
 
 nlohmann::json readJson(const fs::path& path) { return nlohmann::json::parse(test::readFile(path)); }
 
+// What systemd runs on every start: the unit's ExecStart after the binary,
+// with the test's configuration in place of /etc/tunnelslam/tunnelslam.yaml.
+std::vector<std::string> unitRunArguments(const fs::path& config) {
+  std::istringstream unit(test::readFile(test::sourceDir() / "app/systemd/tunnelslam.service.in"));
+  for (std::string line; std::getline(unit, line);) {
+    if (line.rfind("ExecStart=", 0) != 0) continue;
+    std::istringstream words(line.substr(std::string("ExecStart=").size()));
+    std::vector<std::string> args;
+    for (std::string word; words >> word;)
+      args.push_back(word == "/etc/tunnelslam/tunnelslam.yaml" ? config.string() : word);
+    REQUIRE(args.size() > 1);
+    args.erase(args.begin());  // the installed binary: the built one runs instead
+    return args;
+  }
+  FAIL("the unit has no ExecStart");
+  return {};
+}
+
 // Under an emulator everything is ~10x slower.
-const auto kSlow = std::string(TSLAM_TEST_EMULATOR).empty() ? 1 : 10;
+const auto kSlow = test::underEmulator() ? 10 : 1;
 
 }  // namespace
 
 TEST_CASE("service run: SIGTERM mid-run writes the outputs, systemd hears READY, WATCHDOG and STOPPING") {
   test::TempDir dir;
   NotifySocket notify;
-  Child run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()}, dir / "log",
-            {"NOTIFY_SOCKET=" + notify.name(), "WATCHDOG_USEC=400000"});
+  test::ChildProcess run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()},
+                         dir / "log", {"NOTIFY_SOCKET=" + notify.name(), "WATCHDOG_USEC=400000"});
   // Mid-run: a few keyframes are on disk. The socket is read all along, as
   // systemd does: its kernel queue holds only 10 datagrams.
   const bool progressed = waitFor(
@@ -193,7 +152,8 @@ TEST_CASE("service run: SIGTERM mid-run writes the outputs, systemd hears READY,
 
 TEST_CASE("service run: a second signal exits at once") {
   test::TempDir dir;
-  Child run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()}, dir / "log");
+  test::ChildProcess run({"run", "--duration", "300", "--no-export", "--quiet", "--out", (dir / "out").string()},
+                         dir / "log");
   REQUIRE(waitFor([&] { return filesIn(dir / "out" / "keyframes") >= 2; }, 60s * kSlow));
   // Both signals reach the run together, so its clean stop (tens of ms this
   // early) cannot complete between them: stopped, then a SIGTERM and a
@@ -215,7 +175,8 @@ TEST_CASE("service run: a failed self-test exits 1 naming the device and its bli
                   "run:\n  out_dir: " + (dir / "out").string() +
                       "\nbackends:\n  lidar: vlp16\n  vlp16:\n    bind_address: 127.0.0.1\n    port: 0\n"
                       "service:\n  device_timeout_s: 0.5\n  failure_blink_s: 0\n  min_free_disk_mb: 1\n");
-  Child run({"run", "--config", (dir / "robot.yaml").string(), "--self-test", "--no-export", "--quiet"}, dir / "log");
+  test::ChildProcess run({"run", "--config", (dir / "robot.yaml").string(), "--self-test", "--no-export", "--quiet"},
+                         dir / "log");
   const auto code = run.wait(30s * kSlow);
   const std::string log = test::readFile(dir / "log");
   INFO(log);
@@ -236,7 +197,7 @@ TEST_CASE("service run: --resume continues an interrupted survey from its checkp
                                         "--out", out.string()};
   auto first_args = common;
   first_args.insert(first_args.end(), {"--duration", "8"});
-  Child first(first_args, dir / "log1");
+  test::ChildProcess first(first_args, dir / "log1");
   REQUIRE(first.wait(120s * kSlow) == std::optional(0));
   // A crash after the last checkpoint leaves it incomplete: make it so.
   auto checkpoint = app::readCheckpoint(app::checkpointPath(out));
@@ -252,7 +213,7 @@ TEST_CASE("service run: --resume continues an interrupted survey from its checkp
 
   auto second_args = common;
   second_args.insert(second_args.end(), {"--duration", "14", "--resume"});
-  Child second(second_args, dir / "log2");
+  test::ChildProcess second(second_args, dir / "log2");
   const auto code = second.wait(120s * kSlow);
   const std::string log = test::readFile(dir / "log2");
   INFO(log);
@@ -280,4 +241,48 @@ TEST_CASE("service run: --resume continues an interrupted survey from its checkp
   CHECK(survey.size() > resumed.size());
   CHECK(survey.front().stamp == first_ggo.front().stamp);
   CHECK(survey.back().stamp == resumed.back().stamp);
+}
+
+TEST_CASE("service run: started again after a stop, the unit's command line resumes the survey in its folder") {
+  test::TempDir dir;
+  const fs::path out = dir / "out";
+  test::writeFile(dir / "robot.yaml", "run:\n  out_dir: " + out.string() +
+                                          "\nsim:\n  duration_s: 300\n"
+                                          "service:\n  checkpoint_interval_s: 2\n  min_free_disk_mb: 1\n");
+  const std::vector<std::string> args = unitRunArguments(dir / "robot.yaml");
+  REQUIRE(std::find(args.begin(), args.end(), "--service") != args.end());
+  // One start of the unit, stopped by systemd (SIGTERM) once it has
+  // checkpointed after `started` (a file its start makes) exists, and gone
+  // far enough (> 10 m: 20 keyframes) for the export's evaluation.
+  const auto startAndStop = [&](const fs::path& log, const fs::path& started) {
+    test::ChildProcess run(args, log);
+    const bool progressed = waitFor(
+        [&] { return fs::exists(started) && filesIn(out / "keyframes") >= 20 && fs::exists(app::checkpointPath(out)); },
+        60s * kSlow);
+    INFO(test::readFile(log));
+    REQUIRE(progressed);
+    run.signal(SIGTERM);
+    const auto code = run.wait(120s * kSlow);
+    INFO(test::readFile(log));
+    REQUIRE(code);
+    CHECK(*code == 130);  // the unit's SuccessExitStatus
+  };
+  startAndStop(dir / "log1", out / "self_test.json");
+  CHECK(readJson(out / "summary.json")["stopped_early"] == true);
+  const auto checkpoint = app::readCheckpoint(app::checkpointPath(out));
+  REQUIRE(checkpoint);
+  CHECK_FALSE(checkpoint->complete);
+
+  // The next start finds the folder full of the first segment: it continues
+  // it rather than refusing the folder (or starting the survey over).
+  startAndStop(dir / "log2", out / "segments" / "0" / "resume.json");  // moved aside: the start has resumed
+  const std::string log = test::readFile(dir / "log2");
+  INFO(log);
+  CHECK_THAT(log, !Catch::Contains("not empty"));
+  CHECK_THAT(log, Catch::Contains("resuming segment 0"));
+  CHECK(readJson(out / "summary.json")["segment"] == 1);
+  CHECK(fs::exists(out / "segments" / "0" / "trajectory_ggo.tum"));
+  const auto resumed = app::eval::readTumTrajectory(out / "trajectory_ggo.tum");
+  REQUIRE(!resumed.empty());
+  CHECK(resumed.front().stamp > checkpoint->stamp);
 }

@@ -2,15 +2,11 @@
 // (encoders on slcan and the IMU on ptys, the LIDAR over UDP loopback, fed
 // by the simulator at real rate) gives the in-process simulator's result
 // within tolerance.
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <catch2/catch.hpp>
 #include <thread>
 
 #include "fake_slcan_adapter.hpp"
+#include "live_feed.hpp"
 #include "pty_pair.hpp"
 #include "sim_feed.hpp"
 #include "test_support.hpp"
@@ -21,46 +17,8 @@
 using namespace tslam;
 using namespace tslam::hal;
 using std::chrono::milliseconds;
-
-namespace {
-
-int freeUdpPort() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
-// Plays the simulator's messages into the transports at their own times.
-void driveRobot(const std::vector<SensorMessage>& feed, tslam::test::PtyPair& can, tslam::test::PtyPair& imu, int port,
-                std::chrono::steady_clock::time_point start) {
-  const int udp = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in lidar{};
-  lidar.sin_family = AF_INET;
-  lidar.sin_port = htons(static_cast<std::uint16_t>(port));
-  lidar.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::uint16_t counter = 0;
-  for (const SensorMessage& m : feed) {
-    std::this_thread::sleep_until(start + stampOf(m).time_since_epoch());
-    if (const auto* e = std::get_if<EncoderTicks>(&m)) {
-      std::string lines;
-      for (const auto& f : tslam::test::encoderFrames(*e, 1)) lines += devices::slcan::encodeFrame({f, false, false});
-      can.write(lines);
-    } else if (const auto* s = std::get_if<ImuSample>(&m)) {
-      imu.write(tslam::test::imuBytes(*s, counter++));
-    } else if (const auto* p = std::get_if<LidarPacket>(&m)) {
-      ::sendto(udp, p->bytes.data(), p->bytes.size(), 0, reinterpret_cast<const sockaddr*>(&lidar), sizeof lidar);
-    }
-  }
-  ::close(udp);
-}
-
-}  // namespace
+using tslam::test::driveRobot;
+using tslam::test::freeUdpPort;
 
 TEST_CASE("a short survey over real transports matches the in-process simulator") {
   app::Config config;
@@ -105,7 +63,8 @@ TEST_CASE("a short survey over real transports matches the in-process simulator"
   app::SurveyInput input;
   input.name = "live";
   input.source = source.get();
-  input.T_world_start = robot.T_world_robot(Time{});
+  input.site = app::SiteInfo{};
+  input.site->T_world_start = robot.T_world_robot(Time{});
   input.expected_duration_s = 8.0;
   input.ground_truth = [&](Time t) { return robot.T_world_robot(Time{} + (t - t0)); };
   options.out_dir = dir / "live";

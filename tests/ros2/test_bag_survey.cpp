@@ -193,8 +193,7 @@ SurveySummary runInProcess(const Config& config, const std::filesystem::path& ou
   SurveyInput input;
   input.name = "sim:" + config.sim.world;
   input.source = &source;
-  input.T_world_start = sim.T_world_robot(hal::Time{});
-  input.doors = simulatorSite(sim).doors;
+  input.site = simulatorSite(sim);  // its start pose and doors, as the bag's tslam.site record
   input.ground_truth = [&sim](hal::Time t) { return sim.T_world_robot(t); };
   SurveyOptions options;
   options.out_dir = out_dir;

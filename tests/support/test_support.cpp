@@ -15,6 +15,8 @@ namespace tslam::test {
 
 namespace fs = std::filesystem;
 
+fs::path sourceDir() { return TSLAM_SOURCE_DIR; }
+
 std::optional<fs::path> dataDir() {
   const char* env = std::getenv("TSLAM_DATA_DIR");
   fs::path dir = env && *env ? fs::path(env) : fs::path(TSLAM_SOURCE_DIR) / ".." / "shared" / "data";

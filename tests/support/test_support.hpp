@@ -7,6 +7,9 @@
 
 namespace tslam::test {
 
+// The checkout's top folder (files of the project itself: the systemd unit).
+std::filesystem::path sourceDir();
+
 // TSLAM_DATA_DIR, or ../shared/data beside the checkout; nullopt if absent.
 std::optional<std::filesystem::path> dataDir();
 

@@ -15,13 +15,17 @@ void describe(ConfigVisitor& v, RunConfig& c) {
 }  // namespace
 
 void describe(ConfigVisitor& v, Config& c) {
+  v.field("site", c.site,
+          "site file: charging station, section doors, fixed monitors (docs/formats.md); relative to this file; "
+          "empty: none (the simulator brings its own world's)");
   v.section("run", "what to run and where the outputs go", [&] { describe(v, c.run); });
   v.section("backends", "which backend serves each device", [&] { describe(v, c.backends); });
   v.section("sim", "the simulated world, robot and sensors (backend 'sim')", [&] { describe(v, c.sim); });
   v.section("graph", "pose graph: sparse Levenberg-Marquardt, robust kernels, neighbour search",
             [&] { describe(v, c.graph); });
   v.section("estimation", "the EKF over wheel, inertial and visual odometry", [&] { describe(v, c.estimation); });
-  v.section("pipeline", "the SLAM flow: keyframes, fault tolerance, degeneracy, doors", [&] { describe(v, c.pipeline); });
+  v.section("pipeline", "the SLAM flow: keyframes, fault tolerance, degeneracy, doors",
+            [&] { describe(v, c.pipeline); });
   v.section("registration", "scan matching: sampling, normals, ICP", [&] { describe(v, c.registration); });
   v.section("log", "field log: recording every sensor stream to disk (MCAP)", [&] { describe(v, c.log); });
   v.section("service", "onboard service: self-test, status LED, watchdog, resume", [&] { describe(v, c.service); });

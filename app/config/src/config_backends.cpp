@@ -79,6 +79,11 @@ void describe(ConfigVisitor& v, hal::devices::GpioBackendConfig& c) {
   v.field("uSv_h_per_cps", c.uSv_h_per_cps, "calibration: dose rate per count per second", Range::positive());
 }
 
+void describe(ConfigVisitor& v, hal::devices::UsbLinkConfig& c) {
+  v.choice("stream", c.stream, {"encoders", "imu", "lidar", "camera", "radiation"}, "the live stream on USB");
+  v.field("id", c.id, "its USB vendor:product id in hex, as lsusb prints it (2639:0300)");
+}
+
 }  // namespace
 
 void describe(ConfigVisitor& v, BackendsConfig& c) {
@@ -89,6 +94,12 @@ void describe(ConfigVisitor& v, BackendsConfig& c) {
   v.choice("camera", c.camera, d::cameraBackends(), "RGB-D camera backend");
   v.choice("radiation", c.radiation, d::radiationBackends(), "radiation probe backend");
   v.field("max_latency_s", c.max_latency_s, "longest the merge of live devices waits for a quiet one",
+          Range::positive());
+  listOf(v, "usb",
+         "streams whose device hangs on USB: presence on the bus (libusb) is their health, and they are reopened "
+         "when plugged back in",
+         c.usb, [](ConfigVisitor& vv, hal::devices::UsbLinkConfig& link) { describe(vv, link); });
+  v.field("usb_poll_interval_s", c.usb_poll_interval_s, "how often a USB-linked stream re-enumerates the bus",
           Range::positive());
   v.section("can", "wheel drives on CAN (encoders: slcan | socketcan)", [&] { describe(v, c.can); });
   v.section("imu_serial", "Xsens MT on a serial line (imu: xsens)", [&] { describe(v, c.imu_serial); });

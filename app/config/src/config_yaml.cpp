@@ -106,6 +106,29 @@ class YamlReader final : public ConfigVisitor {
     }
     value = std::move(parsed);
   }
+  void list(std::string_view key, std::string_view, std::size_t& size,
+            const std::function<void(std::size_t)>& item) override {
+    YAML::Node n = lookup(key);
+    if (!n || n.IsNull()) return;
+    if (!n.IsSequence()) {
+      problem(n, key, "expected a list");
+      return;
+    }
+    const std::string list_path = path(key);
+    size = n.size();
+    for (std::size_t i = 0; i < size; ++i) {
+      const YAML::Node element = n[i];
+      const std::string element_path = list_path + "[" + std::to_string(i) + "]";
+      if (!element.IsMap()) {
+        problems_.push_back(location(element) + "key '" + element_path + "': expected a mapping (an item's fields)");
+        continue;
+      }
+      stack_.push_back({element, element_path});
+      item(i);
+      checkUnknownKeys(stack_.back());
+      stack_.pop_back();
+    }
+  }
 
  private:
   struct Level {
@@ -218,9 +241,27 @@ class YamlPrinter final : public ConfigVisitor {
     for (std::size_t i = 0; i < value.size(); ++i) list += (i ? ", " : "") + formatNumber(value[i]);
     line(key, list + "]", doc);
   }
+  // Items as a block sequence; with the docs, the dash stands on its own
+  // line so that the first field's comment can follow it.
+  void list(std::string_view key, std::string_view doc, std::size_t& size,
+            const std::function<void(std::size_t)>& item) override {
+    comment(doc);
+    out_ << indent() << key << ":" << (size == 0 ? " []" : "") << "\n";
+    depth_ += 2;  // the dash one level in, the item's fields after it
+    for (std::size_t i = 0; i < size; ++i) {
+      if (with_docs_) out_ << std::string(2 * static_cast<std::size_t>(depth_ - 1), ' ') << "-\n";
+      dash_pending_ = !with_docs_;
+      item(i);
+    }
+    depth_ -= 2;
+  }
 
  private:
-  std::string indent() const { return std::string(2 * static_cast<std::size_t>(depth_), ' '); }
+  std::string indent() {
+    if (!dash_pending_) return std::string(2 * static_cast<std::size_t>(depth_), ' ');
+    dash_pending_ = false;
+    return std::string(2 * static_cast<std::size_t>(depth_ - 1), ' ') + "- ";
+  }
   void comment(std::string_view doc) {
     if (with_docs_ && !doc.empty()) out_ << indent() << "# " << doc << "\n";
   }
@@ -241,6 +282,7 @@ class YamlPrinter final : public ConfigVisitor {
   }
 
   bool with_docs_;
+  bool dash_pending_ = false;  // the next line opens a list item
   int depth_ = 0;
   std::ostringstream out_;
 };
@@ -250,7 +292,8 @@ class YamlPrinter final : public ConfigVisitor {
 ConfigError::ConfigError(std::vector<std::string> problems)
     : std::runtime_error(joinLines(problems)), problems_(std::move(problems)) {}
 
-Config parseConfig(const std::string& yaml_text, const std::string& source, Config base) {
+void readYaml(const std::string& yaml_text, const std::string& source,
+              const std::function<void(ConfigVisitor&)>& describe) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -259,10 +302,20 @@ Config parseConfig(const std::string& yaml_text, const std::string& source, Conf
   }
   if (root && !root.IsNull() && !root.IsMap())
     throw ConfigError({source + ":1: expected a mapping of sections at the top level"});
-  Config config = std::move(base);
   YamlReader reader(root && root.IsMap() ? root : YAML::Node(YAML::NodeType::Map), source);
-  describe(reader, config);
+  describe(reader);
   reader.finish();
+}
+
+std::string printYaml(const std::function<void(ConfigVisitor&)>& describe, bool with_docs) {
+  YamlPrinter printer(with_docs);
+  describe(printer);
+  return printer.text();
+}
+
+Config parseConfig(const std::string& yaml_text, const std::string& source, Config base) {
+  Config config = std::move(base);
+  readYaml(yaml_text, source, [&config](ConfigVisitor& v) { describe(v, config); });
   return config;
 }
 
@@ -276,23 +329,25 @@ Config loadConfig(const std::filesystem::path& path, Config base) {
   std::stringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ConfigError({path.string() + ": read error"});
-  return parseConfig(text.str(), path.string(), std::move(base));
+  const std::string base_site = base.site;
+  Config config = parseConfig(text.str(), path.string(), std::move(base));
+  // The file's own `site:` is relative to the file, as an operator keeps them side by side.
+  if (config.site != base_site && !config.site.empty() && std::filesystem::path(config.site).is_relative())
+    config.site = (path.parent_path() / config.site).lexically_normal().string();
+  return config;
 }
 
 std::string defaultConfigYaml(const std::string& profile) {
   Config defaults = profile.empty() ? Config{} : withProfile(profile);
-  YamlPrinter printer(true);
-  describe(printer, defaults);
   const std::string title = profile.empty() ? "every option with its default"
                                             : "every option with its default under profile '" + profile + "'";
-  return "# tunnelslam configuration: " + title + ".\n" + printer.text();
+  return "# tunnelslam configuration: " + title + ".\n" +
+         printYaml([&defaults](ConfigVisitor& v) { describe(v, defaults); }, true);
 }
 
 std::string toYaml(const Config& config) {
   Config copy = config;
-  YamlPrinter printer(false);
-  describe(printer, copy);
-  return printer.text();
+  return printYaml([&copy](ConfigVisitor& v) { describe(v, copy); }, false);
 }
 
 }  // namespace tslam::app

@@ -62,9 +62,11 @@ DoorAnchor DoorAnchoring::makeAnchor(std::size_t door, const DoorObservation& ob
   DoorAnchor anchor;
   anchor.door_id = known.id;
   anchor.T_world_robot = known.T_world_door * T_door_travel * T_robot_door_travel.inverse();
-  anchor.information = priorInformation(config_.sigma_along_m, config_.sigma_across_m, config_.sigma_vertical_m,
-                                        config_.sigma_tilt_deg * kDegToRad, config_.sigma_tilt_deg * kDegToRad,
-                                        config_.sigma_yaw_deg * kDegToRad);
+  const double p = known.sigma_position_m, h = known.sigma_heading_deg;
+  anchor.information =
+      priorInformation(std::hypot(config_.sigma_along_m, p), std::hypot(config_.sigma_across_m, p),
+                       std::hypot(config_.sigma_vertical_m, p), config_.sigma_tilt_deg * kDegToRad,
+                       config_.sigma_tilt_deg * kDegToRad, std::hypot(config_.sigma_yaw_deg, h) * kDegToRad);
   return anchor;
 }
 

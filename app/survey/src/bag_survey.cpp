@@ -17,15 +17,13 @@ std::optional<Eigen::Isometry3d> mounting(const hal::ros2::BagLayout& layout, To
   return it->second;
 }
 
-// The start pose and doors, when the bag carries a tslam.site record.
+// The site (start pose, doors), when the bag carries a tslam.site record.
 SurveyInput bagInput(hal::ros2::BagSource& source, const std::filesystem::path& bag) {
   SurveyInput input;
   input.name = "bag:" + bag.string();
   input.source = &source;
-  if (const auto site = readSite(source.reader())) {
-    input.T_world_start = site->T_world_start;
-    input.doors = site->doors;
-  }
+  input.site = readSite(source.reader());
+  if (input.site) input.site_source = "recorded in " + bag.string();
   const auto& stats = source.reader().statistics();
   input.expected_duration_s = static_cast<double>(stats.message_end_time - stats.message_start_time) * 1e-9;
   return input;

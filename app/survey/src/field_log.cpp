@@ -40,22 +40,50 @@ const std::string& entry(const hal::log::Metadata& m, const std::string& key, co
 hal::log::Metadata siteMetadata(const SiteInfo& site) {
   Json doors = Json::array();
   for (const KnownDoor& d : site.doors)
-    doors.push_back(
-        {{"id", d.id}, {"T_world_door", matrixJson(d.T_world_door)}, {"wall_thickness_m", d.wall_thickness_m}});
-  return {kSiteMetadataName, {{"T_world_start", matrixJson(site.T_world_start).dump()}, {"doors", doors.dump()}}};
+    doors.push_back({{"id", d.id},
+                     {"T_world_door", matrixJson(d.T_world_door)},
+                     {"wall_thickness_m", d.wall_thickness_m},
+                     {"sigma_position_m", d.sigma_position_m},
+                     {"sigma_heading_deg", d.sigma_heading_deg}});
+  Json monitors = Json::array();
+  for (const SiteMonitor& m : site.monitors)
+    monitors.push_back(
+        {{"id", m.id}, {"p_world", {m.p_world.x(), m.p_world.y(), m.p_world.z()}}, {"reading_uSv_h", m.reading_uSv_h}});
+  return {kSiteMetadataName,
+          {{"frame", site.frame},
+           {"T_world_start", matrixJson(site.T_world_start).dump()},
+           {"doors", doors.dump()},
+           {"monitors", monitors.dump()}}};
 }
+
+namespace {
+
+SiteInfo siteFrom(const hal::log::Metadata& m, const std::string& where) {
+  SiteInfo site;
+  if (const auto it = m.entries.find("frame"); it != m.entries.end()) site.frame = it->second;
+  site.T_world_start = matrixFrom(Json::parse(entry(m, "T_world_start", where)));
+  for (const Json& d : Json::parse(entry(m, "doors", where)))
+    site.doors.push_back({d.at("id").get<std::string>(), matrixFrom(d.at("T_world_door")),
+                          d.at("wall_thickness_m").get<double>(), d.value("sigma_position_m", 0.0),
+                          d.value("sigma_heading_deg", 0.0)});
+  if (const auto it = m.entries.find("monitors"); it != m.entries.end())
+    for (const Json& j : Json::parse(it->second)) {
+      const Json& p = j.at("p_world");
+      site.monitors.push_back({j.at("id").get<std::string>(),
+                               Eigen::Vector3d(p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>()),
+                               j.at("reading_uSv_h").get<double>()});
+    }
+  return site;
+}
+
+}  // namespace
 
 std::optional<SiteInfo> readSite(const hal::log::McapReader& reader) {
   for (const hal::log::Metadata& m : reader.metadata()) {
     if (m.name != kSiteMetadataName) continue;
     const std::string where = reader.path().string() + ": metadata " + kSiteMetadataName;
     try {
-      SiteInfo site;
-      site.T_world_start = matrixFrom(Json::parse(entry(m, "T_world_start", where)));
-      for (const Json& d : Json::parse(entry(m, "doors", where)))
-        site.doors.push_back(
-            {d.at("id").get<std::string>(), matrixFrom(d.at("T_world_door")), d.at("wall_thickness_m").get<double>()});
-      return site;
+      return siteFrom(m, where);
     } catch (const LogError&) {
       throw;
     } catch (const std::exception& e) {
@@ -65,15 +93,9 @@ std::optional<SiteInfo> readSite(const hal::log::McapReader& reader) {
   return std::nullopt;
 }
 
-SiteInfo simulatorSite(const hal::sim::Simulator& simulator) {
-  SiteInfo site;
-  site.T_world_start = simulator.T_world_robot(hal::Time{});
-  for (const auto& d : simulator.world().doors()) site.doors.push_back({d.id, d.T_world_door, d.wall_thickness_m});
-  return site;
-}
-
 hal::log::RecorderStats recordSource(hal::MessageSource& source, const std::filesystem::path& path,
-                                     const hal::log::LogConfig& config, const std::optional<SiteInfo>& site) {
+                                     const hal::log::LogConfig& config, const std::optional<SiteInfo>& site,
+                                     const std::function<void()>& after_each) {
   hal::log::RecorderConfig recorder_config = hal::log::recorderConfig(config);
   recorder_config.wait_when_full = true;
   if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
@@ -81,6 +103,7 @@ hal::log::RecorderStats recordSource(hal::MessageSource& source, const std::file
   if (site) recorder.addMetadata(siteMetadata(*site));
   while (auto message = source.next()) {
     if (!recorder.record(std::move(*message)) && recorder.stats().stopped) break;
+    if (after_each) after_each();
   }
   recorder.close();
   return recorder.stats();
@@ -102,19 +125,13 @@ std::function<void(const hal::SensorMessage&)> surveyTap(std::shared_ptr<hal::lo
   };
 }
 
-std::shared_ptr<hal::log::Recorder> startRunLog(Config& config, const std::filesystem::path& replay,
+std::shared_ptr<hal::log::Recorder> startRunLog(Config& config, bool simulated, const std::optional<SiteInfo>& site,
                                                 SurveyOptions& options) {
   if (!config.log.enabled) return nullptr;
-  std::optional<SiteInfo> site;
   bool scans_too = true;
-  if (!replay.empty()) {
-    site = readSite(hal::log::McapReader(replay));
-  } else {
-    site = simulatorSite(hal::sim::Simulator(config.sim));
-    if (config.sim.lidar.output == "scans") {
-      config.sim.lidar.output = "both";
-      scans_too = false;
-    }
+  if (simulated && config.sim.lidar.output == "scans") {
+    config.sim.lidar.output = "both";
+    scans_too = false;
   }
   auto recorder = startSurveyLog(config.log, options.out_dir, site);
   options.tap = surveyTap(recorder, scans_too);
@@ -140,10 +157,7 @@ SurveyInput replayInput(hal::log::ReplaySource& source) {
   SurveyInput input;
   input.name = "replay:" + reader.path().string();
   input.source = &source;
-  if (const auto site = readSite(reader)) {
-    input.T_world_start = site->T_world_start;
-    input.doors = site->doors;
-  }
+  input.site = readSite(reader);
   const auto& stats = reader.statistics();
   input.expected_duration_s = static_cast<double>(stats.message_end_time - stats.message_start_time) * 1e-9;
   return input;

@@ -4,6 +4,8 @@
 #include <iomanip>
 #include <stdexcept>
 
+#include "tslam/app/site.hpp"
+
 namespace tslam::app {
 
 namespace {
@@ -99,6 +101,7 @@ void writeSimulatorFiles(const sim::Simulator& simulator, const fs::path& dir) {
   writeLandmarks(simulator.world(), dir / "landmarks.yaml");
   writeMonitors(simulator.world(), dir / "monitors.csv", dir / "monitors_truth.csv");
   writeWorld(simulator, dir / "world.yaml");
+  writeSite(dir / "site.yaml", simulatorSite(simulator));
 }
 
 }  // namespace tslam::app

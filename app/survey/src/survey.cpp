@@ -32,12 +32,6 @@ double peakRssMiB() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
-std::vector<KnownDoor> knownDoors(const hal::sim::World& world) {
-  std::vector<KnownDoor> doors;
-  for (const auto& d : world.doors()) doors.push_back({d.id, d.T_world_door, d.wall_thickness_m});
-  return doors;
-}
-
 // The position errors' statistics are the evaluation's (one computation for
 // the summary and `tunnelslam eval`); no alignment: both are in the world frame.
 TrajectoryError errorAgainst(const std::vector<Eigen::Vector3d>& truth, const std::vector<Eigen::Vector3d>& estimate) {
@@ -75,6 +69,12 @@ std::map<std::string, TrajectoryError> scoreAgainstTruth(
   }
   for (const auto& pose : optimisedTrajectory(pipeline)) ggo.push_back(pose.T_world_robot.translation());
   return {{"ekf", errorAgainst(truth, ekf)}, {"sms", errorAgainst(truth, sms)}, {"ggo", errorAgainst(truth, ggo)}};
+}
+
+// The summary's word on the site: which one, from where; or that there is none.
+std::string siteNote(const std::optional<SiteInfo>& site, const std::string& source) {
+  if (!site) return "none: the survey starts at the identity and anchors nothing (tunnelslam run --site FILE)";
+  return (source.empty() ? std::string() : source + ": ") + describeSite(*site);
 }
 
 // g2o's core format has no unary priors; a prior is exactly an edge from a
@@ -199,9 +199,13 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   SurveySummary summary;
   summary.source = input.name;
 
+  const std::optional<SiteInfo>& site = options.site ? options.site : input.site;
+  summary.site = siteNote(site, options.site ? options.site_source : input.site_source);
+  if (site) writeSite(options.out_dir / "site.yaml", *site);
   PipelineSetup setup = pipelineSetup(config);
-  setup.T_world_start = options.resume ? options.resume->T_world_robot : input.T_world_start;
-  setup.doors = input.doors;
+  const Eigen::Isometry3d T_world_start = site ? site->T_world_start : Eigen::Isometry3d::Identity();
+  setup.T_world_start = options.resume ? options.resume->T_world_robot : T_world_start;
+  if (site) setup.doors = site->doors;
   setup.keyframe_folder = options.out_dir / "keyframes";
   if (options.resume) setup.odometry_scale_before = options.resume->odometry_scale;
   Pipeline pipeline(std::move(setup));
@@ -215,7 +219,7 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   for (;;) {
     if (options.stop && options.stop->load()) {
       summary.stopped_early = true;
-      break;
+      if (!options.drain_on_stop) break;
     }
     const auto source_start = Clock::now();
     auto message = input.source->next();
@@ -242,6 +246,9 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
       next_checkpoint_s += checkpoint_interval_s;
     }
   }
+  // A draining source ends because it was told to stop, often while next()
+  // waits: the stop seen only then still makes the survey stopped early.
+  if (options.drain_on_stop && options.stop && options.stop->load()) summary.stopped_early = true;
   const auto finish_start = Clock::now();
   pipeline.finish();
   summary.processing_s += secondsSince(finish_start);
@@ -283,8 +290,8 @@ SurveySummary runSimulatedSurvey(const Config& config, const SurveyOptions& opti
   SurveyInput input;
   input.name = "sim:" + config.sim.world;
   input.source = &sim;
-  input.T_world_start = sim.T_world_robot(hal::Time{});
-  input.doors = knownDoors(sim.world());
+  input.site = simulatorSite(sim);
+  input.site_source = "the simulator's world";
   input.expected_duration_s = hal::toSeconds(sim.endTime());
   input.ground_truth = [&sim](hal::Time t) { return sim.T_world_robot(t); };
   SurveySummary summary = runSurvey(config, input, options);
@@ -301,6 +308,7 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
   j["edges"] = s.edges;
   j["loop_closures"] = s.loop_closures;
   j["doors_anchored"] = s.doors_anchored;
+  j["site"] = s.site;
   j["doors"] = {{"detections", s.doors.detections},
                 {"associated", s.doors.associated},
                 {"rejected", s.doors.rejected},
@@ -376,6 +384,7 @@ std::string formatSummary(const SurveySummary& s) {
     o << "  map entropy     " << std::setprecision(3) << m.mean_entropy << std::setprecision(2) << " (mean over "
       << m.points_scored << " points, " << m.radius_m << " m neighbourhoods" << (m.planar ? ", in the plane" : "")
       << "; lower is sharper, a map drawn twice raises it)\n";
+  o << "  site            " << s.site << "\n";
   o << "  doors           " << s.doors.anchored << " anchored, " << s.doors.detections << " detections, "
     << s.doors.rejected << " rejected, " << s.doors.missed << " missed\n";
   o << "  SMS rejected    " << s.pipeline.sms_rejected_failed << " failed, " << s.pipeline.sms_rejected_ekf

@@ -1,5 +1,6 @@
 #include "tslam/hal/devices/backends.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "tslam/geometry/rotation.hpp"
@@ -10,6 +11,7 @@
 #include "tslam/hal/devices/slcan.hpp"
 #include "tslam/hal/devices/socketcan.hpp"
 #include "tslam/hal/devices/tum_rgbd.hpp"
+#include "tslam/hal/devices/usb_guard.hpp"
 #include "tslam/hal/devices/vlp16_udp.hpp"
 #include "tslam/hal/devices/xsens_imu.hpp"
 
@@ -158,6 +160,26 @@ const std::vector<std::string>& radiationBackends() {
   return names;
 }
 
+namespace {
+
+// Wraps each stream named in c.usb in its USB presence guard (one libusb
+// enumerator for all).
+void guardUsbLinks(const BackendsConfig& c, std::vector<std::unique_ptr<DeviceStream>>& streams) {
+  std::shared_ptr<UsbEnumerator> bus;
+  for (std::size_t i = 0; i < c.usb.size(); ++i) {
+    const std::string what = "backends.usb[" + std::to_string(i) + "]";
+    const auto it =
+        std::find_if(streams.begin(), streams.end(), [&](const auto& s) { return s->stream() == c.usb[i].stream; });
+    if (it == streams.end())
+      throw DeviceError(what + ": stream '" + c.usb[i].stream + "' is not served by a live device");
+    const UsbDeviceId id = parseUsbId(c.usb[i].stream, c.usb[i].id, what + ".id");
+    if (!bus) bus = std::make_shared<SharedUsbBus>(openLibusb());
+    *it = std::make_unique<UsbGuardedStream>(std::move(*it), bus, id, fromSeconds(c.usb_poll_interval_s));
+  }
+}
+
+}  // namespace
+
 bool usesDevices(const BackendsConfig& c) {
   for (const std::string* name : {&c.encoders, &c.imu, &c.lidar, &c.camera, &c.radiation})
     if (*name != "sim") return true;
@@ -177,6 +199,7 @@ std::unique_ptr<DeviceSource> makeDeviceSource(const BackendsConfig& c) {
   if (c.camera != "sim") streams.push_back(camera(c));
   if (c.radiation != "sim") streams.push_back(radiation(c));
   if (streams.empty()) throw DeviceError("backends: every stream is 'sim': no live device to open");
+  guardUsbLinks(c, streams);
   DeviceSourceConfig merge;
   merge.max_latency = fromSeconds(c.max_latency_s);
   return std::make_unique<DeviceSource>(std::move(streams), merge);

@@ -32,6 +32,9 @@ struct RunConfig {
 registration::RegistrationConfig surveyRegistrationDefaults();
 
 struct Config {
+  // The site file (docs/formats.md): station, doors, monitors. Empty: none
+  // (a live or CARMEN run then anchors nothing; the simulator brings its own).
+  std::string site;
   RunConfig run;
   BackendsConfig backends;
   PipelineConfig pipeline;

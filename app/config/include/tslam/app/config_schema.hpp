@@ -35,7 +35,24 @@ class ConfigVisitor {
                       std::string_view doc) = 0;
   // A list of exactly `size` numbers (size 0: any length).
   virtual void field(std::string_view key, std::vector<double>& value, std::size_t size, std::string_view doc) = 0;
+  // A list of items of one shape (the site file's doors): `size` is the
+  // number of items (the reader sets it from the file), item(i) declares
+  // item i's fields. Use listOf() below rather than this.
+  virtual void list(std::string_view key, std::string_view doc, std::size_t& size,
+                    const std::function<void(std::size_t)>& item) = 0;
 };
+
+// A list of T, each item declared by describe_item(v, T&).
+template <class T, class DescribeItem>
+void listOf(ConfigVisitor& v, std::string_view key, std::string_view doc, std::vector<T>& items,
+            DescribeItem describe_item) {
+  std::size_t size = items.size();
+  v.list(key, doc, size, [&](std::size_t i) {
+    if (items.size() <= i) items.resize(i + 1);
+    describe_item(v, items[i]);
+  });
+  items.resize(size);
+}
 
 // Every problem found in a configuration file, one per line, each naming the
 // file, the line and the dotted key.
@@ -47,5 +64,13 @@ class ConfigError : public std::runtime_error {
  private:
   std::vector<std::string> problems_;
 };
+
+// Any schema over YAML text (the configuration, the site file): `describe`
+// declares the fields over the caller's struct, which receives what the
+// text sets. Throws ConfigError with every problem (`source:line: key 'a.b': what`).
+void readYaml(const std::string& yaml_text, const std::string& source,
+              const std::function<void(ConfigVisitor&)>& describe);
+// The schema's current values as YAML; with_docs adds each option's documentation.
+std::string printYaml(const std::function<void(ConfigVisitor&)>& describe, bool with_docs);
 
 }  // namespace tslam::app

@@ -22,6 +22,11 @@ struct KnownDoor {
   std::string id;
   Eigen::Isometry3d T_world_door = Eigen::Isometry3d::Identity();  // x through the opening, z up
   double wall_thickness_m = 0.0;
+  // Standard deviations of the surveyed pose (the site file's): they widen
+  // the anchor beside the detection's own (pipeline.doors.sigma_*), in
+  // quadrature. 0: the pose is exact (the simulator's doors).
+  double sigma_position_m = 0.0;
+  double sigma_heading_deg = 0.0;
 };
 
 struct DoorAnchor {

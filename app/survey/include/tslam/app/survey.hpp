@@ -15,6 +15,7 @@
 #include "tslam/app/pipeline.hpp"
 #include "tslam/app/survey_map.hpp"
 #include "tslam/app/resume.hpp"
+#include "tslam/app/site.hpp"
 #include "tslam/hal/source.hpp"
 
 namespace tslam::app {
@@ -34,6 +35,7 @@ struct SurveySummary {
   std::size_t loop_closures = 0;
   int doors_anchored = 0;
   DoorStats doors;
+  std::string site;  // the site the run used ("site.yaml: frame 'x': 3 doors, ..."), or why there is none
   PipelineStats pipeline;
   StageTiming timing;
   double processing_s = 0.0;     // pipeline time (the simulator's is not in it)
@@ -51,6 +53,10 @@ struct SurveyOptions {
   std::filesystem::path out_dir;
   // Set asynchronously (signal handler) to stop cleanly after the current message.
   const std::atomic<bool>* stop = nullptr;
+  // A live source: on a stop, go on reading until the source ends (it ends
+  // itself once told to finish), so what is queued is processed; the survey
+  // still counts as stopped early (resumable).
+  bool drain_on_stop = false;
   // Called now and then with the fraction done (0..1) for a progress bar.
   std::function<void(double)> progress;
   // Called with every message the source serves, before the pipeline sees it (the field-log recorder).
@@ -66,6 +72,10 @@ struct SurveyOptions {
   // to the checkpoint are skipped; a live source's messages are all new.
   std::optional<Checkpoint> resume;
   bool skip_to_checkpoint = false;
+  // The operator's site (--site, the config's `site:`): it wins over the
+  // input's own (a replayed log's recorded site, the simulator's world).
+  std::optional<SiteInfo> site;
+  std::string site_source;  // where it came from, for the summary (the file)
 };
 
 // What a survey runs on besides the configuration: the merged sensor
@@ -73,16 +83,19 @@ struct SurveyOptions {
 struct SurveyInput {
   std::string name;  // "sim:ring", a log file, ... (summary.json's `source`)
   hal::MessageSource* source = nullptr;
-  Eigen::Isometry3d T_world_start = Eigen::Isometry3d::Identity();  // the charging station
-  std::vector<KnownDoor> doors;
+  // Its site (start pose, doors, monitors) when it knows one; none: the
+  // survey starts at the identity and anchors nothing.
+  std::optional<SiteInfo> site;
+  std::string site_source;           // "the simulator's world", "recorded in the log"
   double expected_duration_s = 0.0;  // for the progress bar; 0: unknown
   // T_world_robot at a time, when ground truth exists (the simulator); scores the run.
   std::function<Eigen::Isometry3d(hal::Time)> ground_truth;
 };
 
 // Runs the pipeline over input.source until it is exhausted (or
-// options.stop), writes every output to options.out_dir and returns the
-// summary (also written as summary.json). Every
+// options.stop), writes every output to options.out_dir (with site.yaml,
+// the site used, when there is one) and returns the summary (also written
+// as summary.json). Every
 // config.service.checkpoint_interval_s of survey time it writes a resume
 // checkpoint (resume.json) with the graph and trajectory so far.
 SurveySummary runSurvey(const Config& config, const SurveyInput& input, const SurveyOptions& options);

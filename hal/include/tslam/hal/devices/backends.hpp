@@ -68,6 +68,14 @@ struct GpioBackendConfig {
   double uSv_h_per_cps = 0.01;  // the probe's calibration
 };
 
+// A live stream whose device hangs on USB (a USB serial adapter, the
+// camera): its presence on the bus (libusb) decides its health and reopens
+// it when it is plugged back in (usb_guard.hpp).
+struct UsbLinkConfig {
+  std::string stream;  // encoders | imu | lidar | camera | radiation
+  std::string id;      // vendor:product in hex, as lsusb prints it: "2639:0300"
+};
+
 struct BackendsConfig {
   std::string encoders = "sim";   // sim | slcan | socketcan
   std::string imu = "sim";        // sim | xsens
@@ -81,6 +89,8 @@ struct BackendsConfig {
   RealsenseBackendConfig realsense;
   GpioBackendConfig gpio;
   double max_latency_s = 0.2;  // longest the merge waits for a quiet device
+  std::vector<UsbLinkConfig> usb;
+  double usb_poll_interval_s = 0.25;  // how often each USB-linked stream re-enumerates the bus
 };
 
 // The names each stream accepts, "sim" first.
@@ -92,8 +102,9 @@ const std::vector<std::string>& radiationBackends();
 
 // True when some stream is served by a live device.
 bool usesDevices(const BackendsConfig& config);
-// The live devices of every stream not served by "sim", merged. Throws
-// DeviceError for a backend this build lacks or a bad setting.
+// The live devices of every stream not served by "sim", merged, those named
+// in `usb` behind their USB presence (libusb). Throws DeviceError for a
+// backend this build lacks or a bad setting.
 std::unique_ptr<DeviceSource> makeDeviceSource(const BackendsConfig& config);
 
 }  // namespace tslam::hal::devices
