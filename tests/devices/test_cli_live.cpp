@@ -155,10 +155,14 @@ TEST_CASE(
   CHECK(summary["stopped_early"] == true);  // so --resume continues it
   CHECK(summary["doors_anchored"].get<int>() >= 2);
   CHECK_THAT(summary["site"].get<std::string>(), Contains("frame 'test-tunnel'"));
-  const double live_rms_m = rmsError(app::eval::readTumTrajectory(dir / "live/trajectory_ggo.tum"), robot, t0, 1e9);
-  // Measured here: see the report of issue 30.
+  const auto live_graph = app::eval::readTumTrajectory(dir / "live/trajectory_ggo.tum");
+  const double live_rms_m = rmsError(live_graph, robot, t0, 1e9);
   INFO("GGO rms over the first part: in-process " << reference_rms_m << " m, live " << live_rms_m << " m");
-  CHECK(std::abs(live_rms_m - reference_rms_m) <= 0.05);
+  // The live run's GGO error is that of the same survey in-process, within
+  // the spread of one live run (docs/hardware.md): the encoders (CAN frames
+  // carry no time) are stamped on arrival, so each run's odometry carries
+  // the scheduler's jitter.
+  CHECK(std::abs(live_rms_m - reference_rms_m) <= 0.1);
   CHECK(std::filesystem::exists(dir / "live/site.yaml"));
   CHECK(std::filesystem::exists(dir / "live/graph.g2o"));
 
@@ -175,7 +179,6 @@ TEST_CASE(
   INFO(replay.out << replay.err);
   REQUIRE(replay.exit_code == 0);
   CHECK_THAT(replay.out, Contains("recorded in"));
-  const auto live_graph = app::eval::readTumTrajectory(dir / "live/trajectory_ggo.tum");
   const auto replay_graph = app::eval::readTumTrajectory(dir / "replay/trajectory_ggo.tum");
   REQUIRE(replay_graph.size() == live_graph.size());
   double worst_m = 0;
