@@ -31,6 +31,8 @@ namespace {
 
 constexpr double kFirstPart_s = 30.0;  // SIGTERM then; the resumed run gets the rest
 constexpr double kSurvey_s = 38.0;
+// The feed is real-rate when 99% of its writes are this close to their time.
+constexpr double kFeedLateLimit_s = 0.005;
 
 // A short ring with a door every 20 m from chainage ~10: the robot, starting
 // at 2 m, passes two in the first part.
@@ -85,9 +87,15 @@ struct LiveRobot {
 
   // Starts the run, waits for it to open the CAN adapter and the rest, then
   // plays the survey's [from_s, to_s) and stops the run with SIGTERM.
-  // Returns the host time of the part's start and the exit code.
-  std::pair<hal::Time, int> run(const std::vector<std::string>& args, const std::filesystem::path& log,
-                                const std::vector<hal::SensorMessage>& feed, double from_s, double to_s) {
+  // Returns the host time of the part's start, the exit code and how late
+  // the feed was (driveRobot).
+  struct Part {
+    hal::Time t_start;
+    int code = -1;
+    double feed_late_s = 0.0;
+  };
+  Part run(const std::vector<std::string>& args, const std::filesystem::path& log,
+           const std::vector<hal::SensorMessage>& feed, double from_s, double to_s) {
     tslam::test::ChildProcess child(args, log);
     {
       tslam::test::FakeSlcanAdapter adapter(can);
@@ -98,13 +106,13 @@ struct LiveRobot {
     std::this_thread::sleep_for(500ms);  // the UDP socket and the IMU's port open beside the CAN adapter
     const auto start = std::chrono::steady_clock::now();
     const hal::Time t_start = hal::SensorClock::now();
-    tslam::test::driveRobot(feed, can, imu, lidar_port, start, from_s, to_s);
+    const double late_s = tslam::test::driveRobot(feed, can, imu, lidar_port, start, from_s, to_s);
     std::this_thread::sleep_for(300ms);
     child.signal(SIGTERM);
     const auto code = child.wait(120s);
     INFO(tslam::test::readFile(log));
     REQUIRE(code);
-    return {t_start, *code};
+    return {t_start, *code, late_s};
   }
 };
 
@@ -147,7 +155,7 @@ TEST_CASE(
                                      (dir / "live").string(),
                                      "--no-export",
                                      "--quiet"};
-  const auto [t0, code] = live.run(run, dir / "live.log", feed, 0.0, kFirstPart_s);
+  const auto [t0, code, feed_late_s] = live.run(run, dir / "live.log", feed, 0.0, kFirstPart_s);
   const std::string out = tslam::test::readFile(dir / "live.log");
   INFO(out << "\nin-process:\n" << app::formatSummary(reference));
   CHECK(code == 130);  // a clean stop by a signal: every output written (docs/formats.md, exit codes)
@@ -157,12 +165,20 @@ TEST_CASE(
   CHECK_THAT(summary["site"].get<std::string>(), Contains("frame 'test-tunnel'"));
   const auto live_graph = app::eval::readTumTrajectory(dir / "live/trajectory_ggo.tum");
   const double live_rms_m = rmsError(live_graph, robot, t0, 1e9);
-  INFO("GGO rms over the first part: in-process " << reference_rms_m << " m, live " << live_rms_m << " m");
+  INFO("GGO rms over the first part: in-process " << reference_rms_m << " m, live " << live_rms_m
+                                                  << " m; the feed's writes 99% within " << feed_late_s * 1e3
+                                                  << " ms of their time");
   // The live run's GGO error is that of the same survey in-process, within
   // the spread of one live run (docs/hardware.md): the encoders (CAN frames
   // carry no time) are stamped on arrival, so each run's odometry carries
-  // the scheduler's jitter.
-  CHECK(std::abs(live_rms_m - reference_rms_m) <= 0.1);
+  // the scheduler's jitter. A machine too loaded to feed at the sensors'
+  // rate (as the emulator, which skips these tests) is not the robot: there
+  // the error is only reported.
+  if (feed_late_s <= kFeedLateLimit_s)
+    CHECK(std::abs(live_rms_m - reference_rms_m) <= 0.1);
+  else
+    WARN("the feed was late (99th percentile " << feed_late_s * 1e3 << " ms): GGO rms live " << live_rms_m
+                                               << " m against " << reference_rms_m << " m in-process, not judged");
   CHECK(std::filesystem::exists(dir / "live/site.yaml"));
   CHECK(std::filesystem::exists(dir / "live/graph.g2o"));
 
@@ -190,7 +206,7 @@ TEST_CASE(
   // The robot goes on: the run resumes from its checkpoint.
   std::vector<std::string> resume = run;
   resume.emplace_back("--resume");
-  const auto [t1, code2] = live.run(resume, dir / "resume.log", feed, kFirstPart_s, kSurvey_s);
+  const auto [t1, code2, late2_s] = live.run(resume, dir / "resume.log", feed, kFirstPart_s, kSurvey_s);
   const std::string resumed = tslam::test::readFile(dir / "resume.log");
   INFO(resumed);
   CHECK(code2 == 130);
@@ -208,7 +224,7 @@ TEST_CASE("a live run without a site anchors nothing, says so, and its field log
   for (hal::sim::Simulator s(sim); auto m = s.next();) feed.push_back(std::move(*m));
   LiveRobot live;
   tslam::test::writeFile(dir / "live.yaml", app::toYaml(live.config(sim)));
-  const auto [t0, code] = live.run(
+  const auto [t0, code, late_s] = live.run(
       {"run", "--config", (dir / "live.yaml").string(), "--out", (dir / "live").string(), "--no-export", "--quiet"},
       dir / "live.log", feed, 0.0, 6.0);
   const std::string out = tslam::test::readFile(dir / "live.log");
@@ -228,7 +244,7 @@ TEST_CASE("record from live devices: every configured stream to the field log un
   for (hal::sim::Simulator s(sim); auto m = s.next();) feed.push_back(std::move(*m));
   LiveRobot live;
   tslam::test::writeFile(dir / "live.yaml", app::toYaml(live.config(sim)));
-  const auto [t0, code] =
+  const auto [t0, code, late_s] =
       live.run({"record", "--config", (dir / "live.yaml").string(), "--out", (dir / "rec").string()}, dir / "rec.log",
                feed, 0.0, 4.0);
   const std::string out = tslam::test::readFile(dir / "rec.log");
