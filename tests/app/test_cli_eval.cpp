@@ -85,7 +85,7 @@ TEST_CASE("eval rpe over a time delta") {
   CHECK(j["translation_m"]["mean"].get<double>() == Approx(0.5));  // 100 s -> 103 s: y 1.5 vs 1.0
 }
 
-TEST_CASE("eval: bad input is exit 1 naming the file and line; bad usage is exit 2") {
+TEST_CASE("eval: bad input is exit 1 naming the file and line, bad usage is exit 2") {
   TempDir dir;
   writeFile(dir / "est.tum", kEstimate);
   writeFile(dir / "bad.tum", "100.0 0 0 0 0 0 0 1\n101.0 1 0 0\n");

@@ -95,7 +95,7 @@ TEST_CASE("graph optimize text output names the initialisation, chi2, iterations
   CHECK(tslam::graph::readG2o(dir / "out.g2o").graph.vertices().size() == kRingVertices);
 }
 
-TEST_CASE("graph optimize: every --init reaches the optimum; an edges-only file says it composed the estimate") {
+TEST_CASE("graph optimize: every --init reaches the optimum, an edges-only file says it composed the estimate") {
   tslam::test::TempDir dir;
   tslam::test::writeFile(dir / "ring.g2o", ringGraph());
   for (const char* init : {"auto", "file", "odometry", "chordal"}) {

@@ -209,7 +209,7 @@ TEST_CASE("the log section is part of the configuration and checked") {
   CHECK_THAT(bad.out + bad.err, Contains("log.compression") && Contains("log.flush_interval_s"));
 }
 
-TEST_CASE("sim --log and record write a field log; run --replay is bit-identical run to run and to the live run") {
+TEST_CASE("sim --log and record write a field log, run --replay is bit-identical run to run and to the live run") {
   TempDir dir;
   tslam::test::writeFile(dir / "survey.yaml", kShortSurvey);
   const std::string config = " --config " + quoted(dir / "survey.yaml");

@@ -54,7 +54,7 @@ TEST_CASE("the extrinsic takes LIDAR points into the robot frame") {
   CHECK(cloud.positions[0].z() == Approx(0.75));
 }
 
-TEST_CASE("an RGB-D frame is back-projected through its intrinsics; invalid frames give nothing") {
+TEST_CASE("an RGB-D frame is back-projected through its intrinsics, invalid frames give nothing") {
   hal::RgbdFrame frame;
   frame.intrinsics = {4, 2, 2.0, 2.0, 2.0, 1.0, 0.001};
   frame.rgb.assign(4 * 2 * 3, 0);

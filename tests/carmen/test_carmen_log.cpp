@@ -142,7 +142,7 @@ TEST_CASE("ROBOTLASER1 lines, with remissions and in the oldest layout without")
   CHECK(parsedAs<LaserRecord>(kRobotLaserOldLayout.c_str()).remissions.empty());
 }
 
-TEST_CASE("RAWLASER1..4 and RLASER lines name their laser slot; RAWLASER has no pose") {
+TEST_CASE("RAWLASER1..4 and RLASER lines name their laser slot, RAWLASER has no pose") {
   const auto raw =
       parsedAs<LaserRecord>("RAWLASER3 0 -1.5707963 3.1415927 0.0174533 50.0 0.01 0 2 1.0 2.0 0 5.25 h 0.2");
   CHECK(raw.slot == LaserSlot::third);
@@ -305,7 +305,7 @@ TEST_CASE("retimeInFileOrder spreads a bursty log's stamps evenly in file order 
   CHECK(largest_step < 0.16);
 }
 
-TEST_CASE("retimeInFileOrder leaves a steadily stamped log as it is; window 0 changes nothing") {
+TEST_CASE("retimeInFileOrder leaves a steadily stamped log as it is, window 0 changes nothing") {
   LogContents steady = parseLogText(odometryLog(60, 1), "steady.clf");
   const RetimeStats stats = retimeInFileOrder(steady, 25);
   CHECK(stats.shifted_over_50ms == 0);

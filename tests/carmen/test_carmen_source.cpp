@@ -131,7 +131,7 @@ TEST_CASE("without ODOM lines the odometry comes from the scan lines' robot pose
   CHECK(drain(strict).size() == 1);
 }
 
-TEST_CASE("T_robot_laser from the scan lines, else from PARAM offsets; only the chosen laser is replayed") {
+TEST_CASE("T_robot_laser from the scan lines, else from PARAM offsets, only the chosen laser is replayed") {
   CarmenSource fr079(parseLogText(std::string(lines::kFr079Flaser) + "\n", "fr079.clf"));
   CHECK(fr079.T_robot_laser().translation().x() == Approx(-0.04).margin(2e-5));
   CHECK(fr079.extrinsicMismatches() == 0);
@@ -249,7 +249,7 @@ TEST_CASE("a FLASER log whose maximum reading is 50 m: readings at 50 m are no r
   CHECK(intel.noReturnReadings() + std::get<LidarScan>(drain(intel).back()).points.size() == intel.laserReadings());
 }
 
-TEST_CASE("a ROBOTLASER line's own maximum range is its no-return reading; the log's largest is not used") {
+TEST_CASE("a ROBOTLASER line's own maximum range is its no-return reading, the log's largest is not used") {
   LaserRecord line = fourBeamScan();
   line.max_range_m = 50.0;
   line.ranges_m = {2.0f, 50.0f, 49.99f, 30.0f};  // 50.00 as a float reading is no return; 49.99 m is a wall

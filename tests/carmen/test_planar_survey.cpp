@@ -32,7 +32,7 @@ app::eval::Trajectory toTrajectory(const std::vector<test::planar::Pose2d>& pose
 
 }  // namespace
 
-TEST_CASE("planar normals lie in the scan plane across the wall; the 3D default is unchanged") {
+TEST_CASE("planar normals lie in the scan plane across the wall, the 3D default is unchanged") {
   // An L of two walls at z = 0: x = 0..4 along y = 1, and y = 1..4 along x = 4.
   registration::PointCloud cloud;
   for (int i = 0; i <= 80; ++i) cloud.positions.emplace_back(0.05f * static_cast<float>(i), 1.0f, 0.0f);

@@ -373,7 +373,7 @@ double meanNeesWithBiasedVo(const EkfConfig& config) {
 
 }  // namespace
 
-TEST_CASE("EKF with VO bias states stays consistent on biased VO; a white VO model is overconfident") {
+TEST_CASE("EKF with VO bias states stays consistent on biased VO, a white VO model is overconfident") {
   EkfConfig config = testConfig();
   // Wheels calibrated as the simulator's (0.5 % per wheel): they cannot
   // contradict VO's scale and direction.

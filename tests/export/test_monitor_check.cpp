@@ -135,7 +135,7 @@ TEST_CASE("a varying field widens sigma by its spread beyond counting noise") {
   CHECK(v[0].sigma_field_uSv_h == Approx(std::sqrt(spread2 / 10 - poisson2)));
 }
 
-TEST_CASE("a monitor known only by chainage is compared along the line; the EKF placement can miss it") {
+TEST_CASE("a monitor known only by chainage is compared along the line, the EKF placement can miss it") {
   const RadiationMap map = lineOfReadings([](double) { return 2.0; }, 30.0);
   MonitorRow m;
   m.id = "by-chainage";

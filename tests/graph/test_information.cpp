@@ -76,7 +76,7 @@ TEST_CASE("nearest-psd sets the negative eigenvalues to zero and keeps the rest"
   CHECK(repairedInformation(fixed, 6, InformationPolicy::kNearestPsd).isApprox(fixed, 1e-12));
 }
 
-TEST_CASE("isotropic replaces each block by its mean eigenvalue; SE(2) blocks are (x, y | theta)") {
+TEST_CASE("isotropic replaces each block by its mean eigenvalue, SE(2) blocks are (x, y | theta)") {
   std::mt19937 rng(5);
   const Matrix6d iso = repairedInformation(indefiniteInformation(rng), 6, InformationPolicy::kIsotropic);
   CHECK(informationDefect(iso, 6).empty());
@@ -95,7 +95,7 @@ TEST_CASE("isotropic replaces each block by its mean eigenvalue; SE(2) blocks ar
   CHECK_THROWS_WITH(informationPolicyFromName("clip"), Catch::Contains("reject, nearest-psd, isotropic"));
 }
 
-TEST_CASE("a graph with indefinite information loads (counted, noted) and converges; reject names the line") {
+TEST_CASE("a graph with indefinite information loads (counted, noted) and converges, reject names the line") {
   std::size_t replaced = 0;
   test::RingGraph ring;
   const std::string text = ringWithIndefiniteEdges(replaced, ring);

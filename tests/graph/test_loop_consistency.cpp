@@ -172,7 +172,7 @@ TEST_CASE("two closures agree when their cycle through the odometry chain closes
   CHECK(closuresAgree(a, off, i, j, k, far, config));
 }
 
-TEST_CASE("the odometry chain composes the odometry edges; an unreached vertex is a component of its own") {
+TEST_CASE("the odometry chain composes the odometry edges, an unreached vertex is a component of its own") {
   PoseGraph g;
   g.addVertex(0, planarPose(5, 5, 0), true);
   g.addVertex(1, planarPose(0, 0, 0));

@@ -175,7 +175,7 @@ TEST_CASE("IMU: gravity, turn rate and white noise as configured", "[sim][imu]")
   CHECK(integrated == Approx(std::remainder(yaw1 - yaw0, 2 * M_PI)).margin(2e-3));
 }
 
-TEST_CASE("radiation probe counts are Poisson with the field's mean; GPIO pulses match", "[sim][radiation]") {
+TEST_CASE("radiation probe counts are Poisson with the field's mean, GPIO pulses match", "[sim][radiation]") {
   SimConfig c = only("radiation");
   c.radiation.source_count = 0;
   c.radiation.gpio_pulses = true;
@@ -293,7 +293,7 @@ TEST_CASE("RGB-D: depth noise grows with z^2, range limits hold, texture-poor wa
     if (s.kind == "texture_poor") CHECK(gradientEnergy(s.begin_m + 10) < 0.5 * gradientEnergy(s.begin_m - 50));
 }
 
-TEST_CASE("all streams in stamp order; same seed gives identical bytes, another seed does not", "[sim][determinism]") {
+TEST_CASE("all streams in stamp order, same seed gives identical bytes, another seed does not", "[sim][determinism]") {
   SimConfig c = tslam::test::smallRing();
   c.duration_s = 0.6;
   c.lidar.output = "both";

@@ -54,7 +54,7 @@ TEST_CASE("KITTI metric: a 1 % scale error is 1 % translation, a yaw drift is it
             .segments == 0);
 }
 
-TEST_CASE("KITTI poses: 12 numbers a line, round trip; a short line is named by file and line") {
+TEST_CASE("KITTI poses: 12 numbers a line, round trip, a short line is named by file and line") {
   tslam::test::TempDir dir;
   const auto poses = path(1.0, 0.01);
   kitti::writePoses(dir / "p.txt", poses);
@@ -70,7 +70,7 @@ TEST_CASE("KITTI poses: 12 numbers a line, round trip; a short line is named by 
 }
 
 
-TEST_CASE("a scan folder: PLY/PCD/bin in name order, times from times.txt or the names; bad folders named") {
+TEST_CASE("a scan folder: PLY/PCD/bin in name order, times from times.txt or the names, bad folders named") {
   tslam::test::TempDir dir;
   tslam::registration::PointCloud cloud;
   cloud.positions = {{1, 2, 3}, {4, 5, 6}};

@@ -80,7 +80,7 @@ TEST_CASE("branch and bound returns the exhaustive search's best pose while scor
   CHECK(a.scored * 20 < b.scored);
 }
 
-TEST_CASE("a scan of another place is no reliable match; a bad configuration is refused") {
+TEST_CASE("a scan of another place is no reliable match, a bad configuration is refused") {
   std::mt19937 rng(9);
   const auto target = seenFrom(planar(0, 0, 0), rng);
   std::vector<Eigen::Vector2d> elsewhere;  // a round hall 9 m across

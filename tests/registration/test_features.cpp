@@ -202,7 +202,7 @@ TEST_CASE("FPFH and its persistence filter reject bad settings and keep a subset
   CHECK_THROWS_AS(reg::computeFpfh(cloud, all, config), std::invalid_argument);
 }
 
-TEST_CASE("the descriptor tree finds the brute-force nearest neighbour; mutual matching recovers a permutation") {
+TEST_CASE("the descriptor tree finds the brute-force nearest neighbour, mutual matching recovers a permutation") {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<float> u(0.0f, 10.0f);
   std::vector<reg::FpfhDescriptor> target(300);
@@ -361,7 +361,7 @@ TEST_CASE("a featureless corridor gives no reliable match: its axis is ambiguous
   CHECK_THAT(result.failure, Catch::Matchers::StartsWith("no reliable match"));
 }
 
-TEST_CASE("the same seed gives the same result; the estimate does not depend on the seed") {
+TEST_CASE("the same seed gives the same result, the estimate does not depend on the seed") {
   const auto target = reg::PreparedCloud::build(yardCloud(1), sampling(), {});
   const auto source = movedScan(yardCloud(2), farPose(3.0, -2.0, 140.0));
   reg::FeatureConfig config;

@@ -127,7 +127,7 @@ TEST_CASE("a ROS 2 bag: topics by type, unknown types skipped, mounting from /tf
   CHECK(source.error().empty());
 }
 
-TEST_CASE("a ROS 2 bag: several candidates need --topic; a missing or mistyped topic and a non-CDR channel are named") {
+TEST_CASE("a ROS 2 bag: several candidates need --topic, a missing or mistyped topic and a non-CDR channel are named") {
   REQUIRE_NODE();
   tslam::test::TempDir dir;
   writeRobotBag(dir, dir / "two.mcap", true);
@@ -195,7 +195,7 @@ TEST_CASE("a ROS 2 bag cut in a chunk is refused with a pointer to recovery, whi
   CHECK_THAT(corrupt.error(), Contains("corrupt.mcap") && Contains("chunk at offset"));
 }
 
-TEST_CASE("tunnelslam run: --replay on a ROS 2 bag points at --bag; --bag names a missing topic; --topic is checked") {
+TEST_CASE("tunnelslam run: --replay on a ROS 2 bag points at --bag, --bag names a missing topic, --topic is checked") {
   REQUIRE_NODE();
   tslam::test::TempDir dir;
   writeRobotBag(dir, dir / "robot.mcap");
