@@ -363,20 +363,26 @@ TEST_CASE("a featureless corridor gives no reliable match: its axis is ambiguous
 
 TEST_CASE("the same seed gives the same result, the estimate does not depend on the seed") {
   const auto target = reg::PreparedCloud::build(yardCloud(1), sampling(), {});
-  const auto source = movedScan(yardCloud(2), farPose(3.0, -2.0, 140.0));
+  const Eigen::Isometry3d P = farPose(3.0, -2.0, 140.0);
+  const auto source = movedScan(yardCloud(2), P);
   reg::FeatureConfig config;
   const auto source_features = reg::computeFeatures(source, config);
   const auto target_features = reg::computeFeatures(target, config);
   const auto first = reg::matchFeatures(source_features, target_features, config);
   const auto again = reg::matchFeatures(source_features, target_features, config);
   REQUIRE(first.reliable);
+  requireClose(first.T_target_source, P, 0.3, 5.0);
   CHECK(first.T_target_source.matrix() == again.T_target_source.matrix());
   CHECK(first.inliers == again.inliers);
   CHECK(first.runner_up_inliers == again.runner_up_inliers);
   config.ransac.seed = 99;
   const auto other = reg::matchFeatures(source_features, target_features, config);
   REQUIRE(other.reliable);
-  requireClose(other.T_target_source, first.T_target_source, 0.1, 1.0);
+  // Another seed draws other hypotheses: the coarse estimate lands as close
+  // to the truth (inside the dense refinement's basin), not on the same bits;
+  // which inliers a seed finds also differs between x86-64 and aarch64's
+  // fused multiply-adds.
+  requireClose(other.T_target_source, P, 0.3, 5.0);
   // Threads change nothing either.
   config.iss.threads = config.fpfh.threads = 3;
   const auto threaded = reg::computeFeatures(source, config);
