@@ -45,8 +45,8 @@ Config bagConfig(const Config& config, const hal::ros2::BagLayout& layout, const
   }
   Config out = config;
   if (const auto T = mounting(layout, TopicKind::lidar)) out.pipeline.lidar_extrinsic = toExtrinsic(*T);
-  const auto T_base_camera = mounting(layout, TopicKind::rgbd) ? mounting(layout, TopicKind::rgbd)
-                                                               : mounting(layout, TopicKind::colour);
+  auto T_base_camera = mounting(layout, TopicKind::rgbd);
+  if (!T_base_camera) T_base_camera = mounting(layout, TopicKind::colour);
   if (T_base_camera) out.pipeline.camera_extrinsic = toExtrinsic(*T_base_camera);
   // A camera-only bag (no LIDAR): the depth images are the clouds.
   if (!layout.used.count(TopicKind::lidar)) out.pipeline.cloud_source = "camera";

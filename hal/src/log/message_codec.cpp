@@ -4,6 +4,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "json_fields.hpp"
 #include "mcap_io.hpp"
 #include "tslam/hal/ros2/ros2_messages.hpp"
 #include "tslam/hal/ros2/ros2_write.hpp"
@@ -11,18 +12,12 @@
 namespace tslam::hal::log {
 
 using nlohmann::json;
+using detail::stampJson;
+using detail::vec3Json;
 
 namespace {
 
 // ---- JSON helpers ---------------------------------------------------------
-
-json stampJson(Time t) {
-  const std::int64_t ns = toNanoseconds(t);
-  const std::int64_t sec = ns >= 0 ? ns / 1'000'000'000 : -((-ns + 999'999'999) / 1'000'000'000);
-  return {{"sec", sec}, {"nsec", ns - sec * 1'000'000'000}};
-}
-
-json vec3Json(const Eigen::Vector3d& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
 
 // JSON has no NaN: nlohmann writes null, which reads back as NaN.
 double number(const json& j) { return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>(); }

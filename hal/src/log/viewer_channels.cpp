@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "json_fields.hpp"
 #include "tslam/hal/ros2/ros2_write.hpp"
 
 namespace tslam::hal::log {
@@ -10,15 +11,11 @@ using nlohmann::json;
 
 namespace {
 
-json timeJson(Time t) {
-  const std::int64_t ns = toNanoseconds(t);
-  const std::int64_t sec = ns >= 0 ? ns / 1'000'000'000 : -((-ns + 999'999'999) / 1'000'000'000);
-  return {{"sec", sec}, {"nsec", ns - sec * 1'000'000'000}};
-}
-json pointJson(const Eigen::Vector3d& p) { return {{"x", p.x()}, {"y", p.y()}, {"z", p.z()}}; }
+using detail::stampJson;
+using detail::vec3Json;
 json poseJson(const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.rotation());
-  return {{"position", pointJson(T.translation())},
+  return {{"position", vec3Json(T.translation())},
           {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
 }
 
@@ -50,7 +47,7 @@ ChannelSpec posesChannelSpec(std::string topic) {
 std::string posesJson(Time stamp, const std::string& frame_id, std::span<const Eigen::Isometry3d> T_frame_robot) {
   json poses = json::array();
   for (const Eigen::Isometry3d& T : T_frame_robot) poses.push_back(poseJson(T));
-  return json{{"timestamp", timeJson(stamp)}, {"frame_id", frame_id}, {"poses", poses}}.dump();
+  return json{{"timestamp", stampJson(stamp)}, {"frame_id", frame_id}, {"poses", poses}}.dump();
 }
 
 ChannelSpec transformsChannelSpec(std::string topic) {
@@ -67,7 +64,7 @@ std::string transformsJson(Time stamp, const std::vector<FrameTransform>& transf
   json list = json::array();
   for (const FrameTransform& t : transforms) {
     const json pose = poseJson(t.T_parent_child);
-    list.push_back({{"timestamp", timeJson(stamp)},
+    list.push_back({{"timestamp", stampJson(stamp)},
                     {"parent_frame_id", t.parent_frame},
                     {"child_frame_id", t.child_frame},
                     {"translation", pose["position"]},
@@ -101,15 +98,15 @@ std::string sceneJson(Time stamp, const std::string& frame_id, const std::vector
   for (const SceneLines& l : lines) {
     json points = json::array();
     for (const auto& [a, b] : l.segments) {
-      points.push_back(pointJson(a));
-      points.push_back(pointJson(b));
+      points.push_back(vec3Json(a));
+      points.push_back(vec3Json(b));
     }
     const json rgba{{"r", l.rgba[0]}, {"g", l.rgba[1]}, {"b", l.rgba[2]}, {"a", l.rgba[3]}};
     const json line{{"type", kLineList},          {"pose", poseJson(Eigen::Isometry3d::Identity())},
                     {"thickness", 2.0},           {"scale_invariant", true},
                     {"points", points},           {"color", rgba},
                     {"colors", json::array()},    {"indices", json::array()}};
-    entities.push_back({{"timestamp", timeJson(stamp)},
+    entities.push_back({{"timestamp", stampJson(stamp)},
                         {"frame_id", frame_id},
                         {"id", l.entity_id},
                         {"lifetime", {{"sec", 0}, {"nsec", 0}}},

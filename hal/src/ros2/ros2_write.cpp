@@ -68,10 +68,9 @@ std::string buildDefinition(std::string_view type) {
 
 // builtin_interfaces/Time: whole seconds (floor) and nanoseconds 0..999999999.
 void writeTime(CdrWriter& w, Time stamp) {
-  const std::int64_t ns = toNanoseconds(stamp);
-  const std::int64_t sec = ns >= 0 ? ns / 1'000'000'000 : -((-ns + 999'999'999) / 1'000'000'000);
-  w.write<std::int32_t>(static_cast<std::int32_t>(sec));
-  w.write<std::uint32_t>(static_cast<std::uint32_t>(ns - sec * 1'000'000'000));
+  const SecondsNanoseconds t = splitSeconds(stamp);
+  w.write<std::int32_t>(static_cast<std::int32_t>(t.sec));
+  w.write<std::uint32_t>(static_cast<std::uint32_t>(t.nsec));
 }
 
 void writeHeader(CdrWriter& w, Time stamp, const std::string& frame_id) {

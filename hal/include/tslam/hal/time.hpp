@@ -30,4 +30,16 @@ constexpr Time timeFromSeconds(double seconds) noexcept { return Time{fromSecond
 constexpr Time timeFromNanoseconds(std::int64_t ns) noexcept { return Time{Duration{ns}}; }
 constexpr std::int64_t toNanoseconds(Time t) noexcept { return t.time_since_epoch().count(); }
 
+// A time as whole seconds (floor, also before the epoch) and nanoseconds
+// 0..999999999: ROS's builtin_interfaces/Time and Foxglove's stamp form.
+struct SecondsNanoseconds {
+  std::int64_t sec = 0;
+  std::int64_t nsec = 0;
+};
+constexpr SecondsNanoseconds splitSeconds(Time t) noexcept {
+  const std::int64_t ns = toNanoseconds(t);
+  const std::int64_t sec = ns >= 0 ? ns / 1'000'000'000 : -((-ns + 999'999'999) / 1'000'000'000);
+  return {sec, ns - sec * 1'000'000'000};
+}
+
 }  // namespace tslam::hal
