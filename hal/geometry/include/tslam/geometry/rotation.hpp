@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace tslam::geometry {
@@ -38,11 +40,13 @@ inline Eigen::Vector3d rpyFromRotation(const Eigen::Matrix3d& R) {
 // Heading of R: the yaw of its Z-Y-X decomposition (the x axis in the ground plane).
 inline double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
-// The pose of a config vector [x y z roll pitch yaw] (metres, radians);
-// identity unless it has exactly six values.
+// The pose of a config vector [x y z roll pitch yaw] (metres, radians).
+// Any other length is a caller's error, never a silent identity mounting.
 inline Eigen::Isometry3d poseFromXyzRpy(const std::vector<double>& xyz_rpy) {
+  if (xyz_rpy.size() != 6)
+    throw std::invalid_argument("a pose [x y z roll pitch yaw] needs 6 values, got " +
+                                std::to_string(xyz_rpy.size()));
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  if (xyz_rpy.size() != 6) return T;
   T.translation() = Eigen::Vector3d(xyz_rpy[0], xyz_rpy[1], xyz_rpy[2]);
   T.linear() = rotationFromRpy(xyz_rpy[3], xyz_rpy[4], xyz_rpy[5]);
   return T;
