@@ -120,6 +120,46 @@ bool trackPatch(const cv::Mat& prev, const cv::Mat& cur, const cv::Point2f& px_p
   return true;
 }
 
+// Keeps the correspondences whose reprojection error under T_cur_prev is at most max_px.
+void keepWithinError(const Eigen::Isometry3d& T_cur_prev, const hal::CameraIntrinsics& K, double max_px,
+                     std::vector<cv::Point3d>& object, std::vector<cv::Point2d>& image) {
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < object.size(); ++i) {
+    const Eigen::Vector3d X(object[i].x, object[i].y, object[i].z);
+    const cv::Point2f px(static_cast<float>(image[i].x), static_cast<float>(image[i].y));
+    if (reprojectionError(T_cur_prev, X, px, K).norm() <= max_px) {
+      object[kept] = object[i];
+      image[kept] = image[i];
+      ++kept;
+    }
+  }
+  object.resize(kept);
+  image.resize(kept);
+}
+
+// Gauss-Newton information of the pose (left perturbation of T_cur_prev,
+// (translation, rotation)) from the projection Jacobians; sum_sq_px: the
+// squared reprojection errors' sum.
+Matrix6d projectionInformation(const Eigen::Isometry3d& T_cur_prev, const hal::CameraIntrinsics& K,
+                               const std::vector<cv::Point3d>& object, const std::vector<cv::Point2d>& image,
+                               double& sum_sq_px) {
+  Matrix6d information = Matrix6d::Zero();
+  sum_sq_px = 0.0;
+  for (std::size_t i = 0; i < object.size(); ++i) {
+    const Eigen::Vector3d X(object[i].x, object[i].y, object[i].z);
+    const Eigen::Vector3d p = T_cur_prev * X;
+    Eigen::Matrix<double, 2, 3> du_dp;
+    du_dp << K.fx / p.z(), 0, -K.fx * p.x() / (p.z() * p.z()), 0, K.fy / p.z(), -K.fy * p.y() / (p.z() * p.z());
+    Eigen::Matrix<double, 3, 6> dp_dxi;
+    dp_dxi << Eigen::Matrix3d::Identity(), -geometry::skew(p);
+    const Eigen::Matrix<double, 2, 6> J = du_dp * dp_dxi;
+    information += J.transpose() * J;
+    const cv::Point2f px(static_cast<float>(image[i].x), static_cast<float>(image[i].y));
+    sum_sq_px += reprojectionError(T_cur_prev, X, px, K).squaredNorm();
+  }
+  return information;
+}
+
 }  // namespace
 
 struct VisualOdometry::Impl {
@@ -211,16 +251,9 @@ VoResult VisualOdometry::Impl::estimate(const FrameFeatures& prev, const FrameFe
   }
   cv::solvePnPRefineLM(obj_in, img_in, cameraMatrix(K), cv::noArray(), rvec, tvec);
   Eigen::Isometry3d T_cur_prev = toIsometry(rvec, tvec);
-  std::vector<cv::Point3d> obj_kept;
-  std::vector<cv::Point2d> img_kept;
-  for (std::size_t i = 0; i < obj_in.size(); ++i) {
-    const Eigen::Vector3d X(obj_in[i].x, obj_in[i].y, obj_in[i].z);
-    const cv::Point2f px(static_cast<float>(img_in[i].x), static_cast<float>(img_in[i].y));
-    if (reprojectionError(T_cur_prev, X, px, K).norm() <= config.error_filter_px) {
-      obj_kept.push_back(obj_in[i]);
-      img_kept.push_back(img_in[i]);
-    }
-  }
+  std::vector<cv::Point3d> obj_kept = obj_in;
+  std::vector<cv::Point2d> img_kept = img_in;
+  keepWithinError(T_cur_prev, K, config.error_filter_px, obj_kept, img_kept);
   r.inliers = static_cast<int>(obj_kept.size());
   if (r.inliers < config.min_inliers) {
     r.reason = "error filter left " + std::to_string(r.inliers) + " correspondences, fewer than min_inliers " +
@@ -230,22 +263,8 @@ VoResult VisualOdometry::Impl::estimate(const FrameFeatures& prev, const FrameFe
   cv::solvePnPRefineLM(obj_kept, img_kept, cameraMatrix(K), cv::noArray(), rvec, tvec);
   T_cur_prev = toIsometry(rvec, tvec);
 
-  // Gauss-Newton information of the pose (left perturbation of T_cur_prev,
-  // (translation, rotation)) from the projection Jacobians.
-  Matrix6d information = Matrix6d::Zero();
   double sum_sq = 0.0;
-  for (std::size_t i = 0; i < obj_kept.size(); ++i) {
-    const Eigen::Vector3d X(obj_kept[i].x, obj_kept[i].y, obj_kept[i].z);
-    const Eigen::Vector3d p = T_cur_prev * X;
-    Eigen::Matrix<double, 2, 3> du_dp;
-    du_dp << K.fx / p.z(), 0, -K.fx * p.x() / (p.z() * p.z()), 0, K.fy / p.z(), -K.fy * p.y() / (p.z() * p.z());
-    Eigen::Matrix<double, 3, 6> dp_dxi;
-    dp_dxi << Eigen::Matrix3d::Identity(), -geometry::skew(p);
-    const Eigen::Matrix<double, 2, 6> J = du_dp * dp_dxi;
-    information += J.transpose() * J;
-    const cv::Point2f px(static_cast<float>(img_kept[i].x), static_cast<float>(img_kept[i].y));
-    sum_sq += reprojectionError(T_cur_prev, X, px, K).squaredNorm();
-  }
+  const Matrix6d information = projectionInformation(T_cur_prev, K, obj_kept, img_kept, sum_sq);
   const double dof = std::max(1.0, 2.0 * static_cast<double>(obj_kept.size()) - 6.0);
   r.rms_error_px = std::sqrt(sum_sq / static_cast<double>(obj_kept.size()));
   const double sigma2 = std::max(sum_sq / dof, config.pixel_sigma_floor_px * config.pixel_sigma_floor_px);

@@ -240,16 +240,8 @@ void addTruthFigures(const fs::path& out, const eval::Trajectory& truth,
                             "anchored at: the open-chain stages grow between doors, the graph is reset at each."});
 }
 
-}  // namespace
-
-ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
-  if (!fs::is_directory(run_dir)) throw ExportError(run_dir.string() + ": not a run folder");
-  const fs::path out = options.out_dir.empty() ? run_dir : options.out_dir;
-  fs::create_directories(out);
-  ExportResult result;
-  auto wrote = [&](const fs::path& p) { result.files.push_back(p); };
-
-  const auto keyframes = readKeyframes(run_dir / "keyframes.csv");
+// The stages' keyframe poses, paired with keyframes.csv.
+std::map<std::string, eval::Trajectory> readStages(const fs::path& run_dir, std::size_t keyframe_count) {
   std::map<std::string, eval::Trajectory> stages;
   for (const char* stage : kStages)
     stages[stage] = readTrajectory(run_dir / (std::string("trajectory_") + stage + ".tum"));
@@ -260,22 +252,17 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
     stages["ggo"] = readTrajectory(ggo_keyframes);
   else
     ggo_keyframes = run_dir / "trajectory_ggo.tum";
-  if (stages["ggo"].size() != keyframes.size())
+  if (stages["ggo"].size() != keyframe_count)
     throw ExportError(ggo_keyframes.string() + ": " + std::to_string(stages["ggo"].size()) +
-                      " poses, keyframes.csv has " + std::to_string(keyframes.size()));
-  const json summary = readSummary(run_dir / "summary.json");
-  const fs::path readings_file = run_dir / "radiation_readings.csv";
-  const auto readings = readReadings(readings_file);
+                      " poses, keyframes.csv has " + std::to_string(keyframe_count));
+  return stages;
+}
 
-  const auto world = simulatedWorld(run_dir, summary);
-  const ChainageModel chainage = world ? ChainageModel::ofWorld(*world) : ChainageModel::alongTrajectory(stages["ggo"]);
-  const RadiationMap map = placeReadings(readings, readings_file.string(), stages["ggo"], stages["ekf"], stages["sms"],
-                                         keyframes, chainage, options.placement);
-  result.readings = map.readings.size();
-  result.readings_unplaced = map.unplaced;
-  writeRadiationCsv(out / "radiation.csv", map);
-  wrote(out / "radiation.csv");
-
+// Verdicts per placement from the monitors' list, scored when the simulator's truth is there;
+// returns the truth as report rows.
+std::vector<std::pair<std::string, std::string>> judgeRun(const fs::path& run_dir, const fs::path& out,
+                                                          const ExportOptions& options, const RadiationMap& map,
+                                                          const ChainageModel& chainage, ExportResult& result) {
   const fs::path monitors_file =
       !options.monitors_file.empty() ? options.monitors_file : run_dir / "sim" / "monitors.csv";
   if (!options.monitors_file.empty() || fs::exists(monitors_file)) {
@@ -285,8 +272,8 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
     result.verdicts_sms = judgeMonitors(monitors, map, chainage, options.criterion, Placement::sms);
     writeVerdictsCsv(out / "monitors.csv", result.verdicts, result.verdicts_ekf);
     writeEvidenceCsv(out / "monitor_evidence.csv", result.verdicts);
-    wrote(out / "monitors.csv");
-    wrote(out / "monitor_evidence.csv");
+    result.files.push_back(out / "monitors.csv");
+    result.files.push_back(out / "monitor_evidence.csv");
   }
   std::vector<std::pair<std::string, std::string>> truth_rows;
   const fs::path truth_file = run_dir / "sim" / "monitors_truth.csv";
@@ -296,8 +283,13 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
     result.score_ekf = scoreVerdicts(result.verdicts_ekf, truth, truth_file.string());
     for (const auto& t : truth) truth_rows.emplace_back(t.id, t.faulty ? "faulty (" + t.fault + ")" : "healthy");
   }
-  if (options.verdicts_only) return result;
+  return truth_rows;
+}
 
+// map.ply from the keyframe clouds at their optimised poses; the top view is drawn on the way.
+MapImageBuilder writeMap(const fs::path& run_dir, const fs::path& out, const ExportOptions& options,
+                         const std::vector<KeyframeRow>& keyframes, const eval::Trajectory& ggo,
+                         ExportResult& result) {
   std::vector<fs::path> cloud_files;
   for (const auto& k : keyframes) cloud_files.push_back(run_dir / "keyframes" / keyframeCloudName(k.id));
   MapImageOptions top_view_options;
@@ -305,22 +297,19 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
   top_view_options.draw_trajectory = false;
   top_view_options.max_side_px = options.top_view_max_side_px;
   MapImageBuilder top_view(top_view_options);
-  const Reconstruction reconstruction =
-      mergeKeyframeClouds(cloud_files, stages["ggo"], options.reconstruction, &top_view);
+  const Reconstruction reconstruction = mergeKeyframeClouds(cloud_files, ggo, options.reconstruction, &top_view);
   writeReconstructionPly(out / "map.ply", reconstruction);
-  wrote(out / "map.ply");
+  result.files.push_back(out / "map.ply");
+  return top_view;
+}
 
-  const auto doors = doorMarks(world.get(), keyframes, chainage);
-  ReportContent report;
-  report.title = "tunnelslam survey report";
-  const Plot tunnel = plotStraightenedTunnel(map, result.verdicts, doors, world ? world->referenceLength() : 0.0);
-  const Plot dose = plotDoseVsChainage(map, result.verdicts, doors);
-  const Plot top = plotTopView(top_view.render(), map, result.verdicts, doors);
+void addSurveyFigures(const fs::path& out, const Plot& tunnel, const Plot& dose, const Plot& top,
+                      ReportContent& report, ExportResult& result) {
   for (const auto& [name, plot] :
        {std::pair{"tunnel", &tunnel}, std::pair{"dose_vs_chainage", &dose}, std::pair{"top_view", &top}}) {
     writePlot(out / name, *plot);
-    wrote(out / (std::string(name) + ".svg"));
-    wrote(out / (std::string(name) + ".png"));
+    result.files.push_back(out / (std::string(name) + ".svg"));
+    result.files.push_back(out / (std::string(name) + ".png"));
   }
   report.figures.push_back({"tunnel", "The tunnel straightened along the chainage", tunnel.svg,
                             "The dose rate the robot measured (GGO placement) as a colour band along the chainage, "
@@ -333,37 +322,35 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
   report.figures.push_back({"top_view", "Top view of the tunnel", top.svg,
                             "The keyframe clouds from above at their optimised poses, the trajectory coloured by "
                             "dose rate (log scale), monitors by status, doors as squares."});
+}
 
-  const fs::path truth_trajectory = run_dir / "sim" / "groundtruth.tum";
-  if (fs::exists(truth_trajectory)) {
-    const Evaluation e = evaluate(readTrajectory(truth_trajectory), stages, options);
-    writeText(out / "evaluation.json", e.document.dump(2) + "\n");
-    writeErrorVsDistance(out / "error_vs_distance.csv", e);
-    const Plot error_plot = plotErrorVsDistance(e.bins);
-    writePlot(out / "error_vs_distance", error_plot);
-    for (const char* f : {"evaluation.json", "error_vs_distance.csv", "error_vs_distance.svg", "error_vs_distance.png"})
-      wrote(out / f);
-    report.accuracy_header = {"stage",
-                              "ATE rmse [m]",
-                              "ATE max [m]",
-                              "rotation rmse [deg]",
-                              "RPE " + fixed(options.rpe_delta_m, 0) + " m rmse [m]",
-                              "drift [%]"};
-    report.accuracy = e.rows;
-    report.figures.push_back({"error_vs_distance", "Error against distance travelled", error_plot.svg,
-                              "RMS keyframe position error against the simulator's ground truth per " +
-                                  fixed(options.error_bin_m, 0) + " m of distance travelled, for each stage."});
-    addTruthFigures(out, readTrajectory(truth_trajectory), stages, keyframes, report, wrote);
-  }
+// Accuracy against the simulator's ground truth: table, error against distance and the truth figures.
+void addAccuracy(const fs::path& out, const eval::Trajectory& truth, const std::map<std::string, eval::Trajectory>& stages,
+                 const std::vector<KeyframeRow>& keyframes, const ExportOptions& options, ReportContent& report,
+                 ExportResult& result) {
+  auto wrote = [&](const fs::path& p) { result.files.push_back(p); };
+  const Evaluation e = evaluate(truth, stages, options);
+  writeText(out / "evaluation.json", e.document.dump(2) + "\n");
+  writeErrorVsDistance(out / "error_vs_distance.csv", e);
+  const Plot error_plot = plotErrorVsDistance(e.bins);
+  writePlot(out / "error_vs_distance", error_plot);
+  for (const char* f : {"evaluation.json", "error_vs_distance.csv", "error_vs_distance.svg", "error_vs_distance.png"})
+    wrote(out / f);
+  report.accuracy_header = {"stage",
+                            "ATE rmse [m]",
+                            "ATE max [m]",
+                            "rotation rmse [deg]",
+                            "RPE " + fixed(options.rpe_delta_m, 0) + " m rmse [m]",
+                            "drift [%]"};
+  report.accuracy = e.rows;
+  report.figures.push_back({"error_vs_distance", "Error against distance travelled", error_plot.svg,
+                            "RMS keyframe position error against the simulator's ground truth per " +
+                                fixed(options.error_bin_m, 0) + " m of distance travelled, for each stage."});
+  addTruthFigures(out, truth, stages, keyframes, report, wrote);
+}
 
-  report.summary = summaryRows(run_dir, summary, result);
-  report.score = result.score;
-  report.score_ekf = result.score_ekf;
-  report.verdicts = result.verdicts;
-  report.verdicts_ekf = result.verdicts_ekf;
-  report.truth = truth_rows;
-  const MonitorCriterion& c = options.criterion;
-  report.notes = {
+std::vector<std::string> reportNotes(const ChainageModel& chainage, const MonitorCriterion& c, bool with_accuracy) {
+  return {
       "Chainage: " + chainage.description() + ".",
       "Monitor criterion: the robot's readings placed nearest a monitor (all within " + fixed(c.min_radius_m, 0) +
           " m, then farther up to " + fixed(c.radius_m, 0) + " m until they hold " + std::to_string(c.target_counts) +
@@ -379,12 +366,58 @@ ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
       "Readings are placed at the middle of their counting interval, interpolated between keyframes.",
       "Files: radiation.csv, monitors.csv, monitor_evidence.csv, map.ply, tunnel.{png,svg}, "
       "dose_vs_chainage.{png,svg}, top_view.{png,svg}" +
-          std::string(report.accuracy.empty() ? ""
-                                              : ", evaluation.json, error_vs_distance.{csv,png,svg}, "
-                                                "trajectories.{png,svg}, error_since_door.{png,svg}") +
+          std::string(with_accuracy ? ", evaluation.json, error_vs_distance.{csv,png,svg}, "
+                                      "trajectories.{png,svg}, error_since_door.{png,svg}"
+                                    : "") +
           "."};
+}
+
+}  // namespace
+
+ExportResult exportRun(const fs::path& run_dir, const ExportOptions& options) {
+  if (!fs::is_directory(run_dir)) throw ExportError(run_dir.string() + ": not a run folder");
+  const fs::path out = options.out_dir.empty() ? run_dir : options.out_dir;
+  fs::create_directories(out);
+  ExportResult result;
+
+  const auto keyframes = readKeyframes(run_dir / "keyframes.csv");
+  const auto stages = readStages(run_dir, keyframes.size());
+  const json summary = readSummary(run_dir / "summary.json");
+  const fs::path readings_file = run_dir / "radiation_readings.csv";
+  const auto readings = readReadings(readings_file);
+
+  const auto world = simulatedWorld(run_dir, summary);
+  const eval::Trajectory& ggo = stages.at("ggo");
+  const ChainageModel chainage = world ? ChainageModel::ofWorld(*world) : ChainageModel::alongTrajectory(ggo);
+  const RadiationMap map = placeReadings(readings, readings_file.string(), ggo, stages.at("ekf"), stages.at("sms"),
+                                         keyframes, chainage, options.placement);
+  result.readings = map.readings.size();
+  result.readings_unplaced = map.unplaced;
+  writeRadiationCsv(out / "radiation.csv", map);
+  result.files.push_back(out / "radiation.csv");
+  const auto truth_rows = judgeRun(run_dir, out, options, map, chainage, result);
+  if (options.verdicts_only) return result;
+
+  MapImageBuilder top_view = writeMap(run_dir, out, options, keyframes, ggo, result);
+  const auto doors = doorMarks(world.get(), keyframes, chainage);
+  ReportContent report;
+  report.title = "tunnelslam survey report";
+  addSurveyFigures(out, plotStraightenedTunnel(map, result.verdicts, doors, world ? world->referenceLength() : 0.0),
+                   plotDoseVsChainage(map, result.verdicts, doors),
+                   plotTopView(top_view.render(), map, result.verdicts, doors), report, result);
+  const fs::path truth_trajectory = run_dir / "sim" / "groundtruth.tum";
+  if (fs::exists(truth_trajectory))
+    addAccuracy(out, readTrajectory(truth_trajectory), stages, keyframes, options, report, result);
+
+  report.summary = summaryRows(run_dir, summary, result);
+  report.score = result.score;
+  report.score_ekf = result.score_ekf;
+  report.verdicts = result.verdicts;
+  report.verdicts_ekf = result.verdicts_ekf;
+  report.truth = truth_rows;
+  report.notes = reportNotes(chainage, options.criterion, !report.accuracy.empty());
   writeText(out / "report.html", renderReportHtml(report));
-  wrote(out / "report.html");
+  result.files.push_back(out / "report.html");
   return result;
 }
 

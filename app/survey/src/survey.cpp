@@ -193,6 +193,40 @@ PipelineSetup pipelineSetup(const Config& config) {
   return setup;
 }
 
+namespace {
+
+// The pipeline of a survey: started at the site's station (or where a resumed
+// survey stopped), anchoring at the site's doors.
+PipelineSetup surveySetup(const Config& config, const std::optional<SiteInfo>& site, const SurveyOptions& options) {
+  PipelineSetup setup = pipelineSetup(config);
+  const Eigen::Isometry3d T_world_start = site ? site->T_world_start : Eigen::Isometry3d::Identity();
+  setup.T_world_start = options.resume ? options.resume->T_world_robot : T_world_start;
+  if (site) setup.doors = site->doors;
+  setup.keyframe_folder = options.out_dir / "keyframes";
+  if (options.resume) setup.odometry_scale_before = options.resume->odometry_scale;
+  return setup;
+}
+
+// A finished run's figures from its pipeline and source (duration and
+// processing time already in `summary`).
+void summariseRun(const Pipeline& pipeline, const SurveyInput& input, SurveySummary& summary) {
+  summary.distance_m = pathLength(pipeline.graph());
+  summary.keyframes = pipeline.keyframes().size();
+  summary.edges = pipeline.graph().edges().size();
+  summary.loop_closures = pipeline.stats().loop_closures;
+  summary.doors = pipeline.doorStats();
+  summary.doors_anchored = summary.doors.anchored;
+  summary.pipeline = pipeline.stats();
+  summary.timing = pipeline.timing();
+  summary.realtime_factor = summary.processing_s > 0 ? summary.duration_s / summary.processing_s : 0.0;
+  if (input.ground_truth) summary.error = scoreAgainstTruth(pipeline, input.ground_truth);
+  summary.map_consistency = mapConsistency(surveyMap(pipeline, kConsistencyVoxel_m));
+  summary.health = input.source->health();
+  summary.peak_rss_mib = peakRssMiB();
+}
+
+}  // namespace
+
 SurveySummary runSurvey(const Config& config, const SurveyInput& input, const SurveyOptions& options) {
   if (input.source == nullptr) throw std::invalid_argument("runSurvey: no message source");
   std::filesystem::create_directories(options.out_dir);
@@ -202,13 +236,7 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   const std::optional<SiteInfo>& site = options.site ? options.site : input.site;
   summary.site = siteNote(site, options.site ? options.site_source : input.site_source);
   if (site) writeSite(options.out_dir / "site.yaml", *site);
-  PipelineSetup setup = pipelineSetup(config);
-  const Eigen::Isometry3d T_world_start = site ? site->T_world_start : Eigen::Isometry3d::Identity();
-  setup.T_world_start = options.resume ? options.resume->T_world_robot : T_world_start;
-  if (site) setup.doors = site->doors;
-  setup.keyframe_folder = options.out_dir / "keyframes";
-  if (options.resume) setup.odometry_scale_before = options.resume->odometry_scale;
-  Pipeline pipeline(std::move(setup));
+  Pipeline pipeline(surveySetup(config, site, options));
   const int segment = options.resume ? options.resume->segment + 1 : 0;
   const double distance_before_m = options.resume ? options.resume->distance_m : 0.0;
   const double checkpoint_interval_s = config.service.checkpoint_interval_s;
@@ -264,19 +292,7 @@ SurveySummary runSurvey(const Config& config, const SurveyInput& input, const Su
   if (options.resume) writeSurveyTrajectory(options.out_dir);
   summary.segment = segment;
   summary.duration_s = first ? hal::toSeconds(*last - *first) : 0.0;
-  summary.distance_m = pathLength(pipeline.graph());
-  summary.keyframes = pipeline.keyframes().size();
-  summary.edges = pipeline.graph().edges().size();
-  summary.loop_closures = pipeline.stats().loop_closures;
-  summary.doors = pipeline.doorStats();
-  summary.doors_anchored = summary.doors.anchored;
-  summary.pipeline = pipeline.stats();
-  summary.timing = pipeline.timing();
-  summary.realtime_factor = summary.processing_s > 0 ? summary.duration_s / summary.processing_s : 0.0;
-  if (input.ground_truth) summary.error = scoreAgainstTruth(pipeline, input.ground_truth);
-  summary.map_consistency = mapConsistency(surveyMap(pipeline, kConsistencyVoxel_m));
-  summary.health = input.source->health();
-  summary.peak_rss_mib = peakRssMiB();
+  summariseRun(pipeline, input, summary);
   writeSummary(options.out_dir / "summary.json", summary);
   return summary;
 }

@@ -248,6 +248,77 @@ void castDoor(const DoorSlab& door, const Eigen::Vector3d& o, const Eigen::Vecto
   }
 }
 
+// Where a ray leaves segment k through one of its mitre planes; k_next is
+// the segment it enters there (-1: it never leaves).
+double mitreExit(const std::vector<Segment>& segments, int k, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                 int& k_next) {
+  const auto n = static_cast<int>(segments.size());
+  const Segment& seg = segments[static_cast<std::size_t>(k)];
+  const Segment& next = segments[static_cast<std::size_t>((k + 1) % n)];
+  double t_exit = kInf;
+  k_next = -1;
+  if (const double de = next.mitre_normal_world.dot(d); de > 1e-12) {
+    t_exit = next.mitre_normal_world.dot(next.origin_world - o) / de;
+    k_next = (k + 1) % n;
+  }
+  if (const double ds = seg.mitre_normal_world.dot(d); ds < -1e-12) {
+    const double t = seg.mitre_normal_world.dot(seg.origin_world - o) / ds;
+    if (t < t_exit) {
+      t_exit = t;
+      k_next = (k - 1 + n) % n;
+    }
+  }
+  return t_exit;
+}
+
+// The hit on a segment's own cross-section at p_local (segment frame), before wall roughness.
+LocalHit profileHit(const Segment& seg, const Eigen::Vector3d& p_local, double t, ProfileSurface surface) {
+  const Eigen::Vector3d& p = p_local;
+  const double u0 = seg.s0;
+  LocalHit hit;
+  hit.t = t;
+  hit.R_local_world = &seg.R_local_world;
+  hit.material = surface == ProfileSurface::floor ? Material::floor
+                 : seg.texture_poor               ? Material::painted_wall
+                                                  : Material::concrete_wall;
+  switch (surface) {
+    case ProfileSurface::floor:
+      hit.normal_local = Eigen::Vector3d::UnitZ();
+      hit.uv = {u0 + p.x(), p.y()};
+      hit.id = 1;
+      break;
+    case ProfileSurface::left:
+    case ProfileSurface::right:
+      hit.normal_local = Eigen::Vector3d(0, surface == ProfileSurface::left ? -1.0 : 1.0, 0);
+      hit.uv = {u0 + p.x(), p.z() + (surface == ProfileSurface::left ? 0.0 : 10.0)};
+      hit.id = surface == ProfileSurface::left ? 2 : 3;
+      break;
+    default: {
+      const Eigen::Vector3d radial(0, p.y() - seg.profile.yc, p.z() - seg.profile.zc);
+      hit.normal_local = -radial / seg.profile.radius;
+      hit.uv = {u0 + p.x(), 20.0 + std::atan2(radial.y(), radial.z()) * seg.profile.radius};
+      hit.id = 4;
+      break;
+    }
+  }
+  return hit;
+}
+
+// A ray that meets the right wall at a gallery's mouth goes on into the gallery.
+void throughGalleryMouth(const Gallery& g, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_wall,
+                         LocalHit& hit) {
+  const Eigen::Vector3d og = g.R_local_world * (o - g.origin_world), dg = g.R_local_world * d;
+  const Eigen::Vector3d pg = og + t_wall * dg;
+  if (!(pg.x() >= g.lo.x() && pg.x() <= g.hi.x() && pg.z() <= g.hi.z())) return;
+  int axis;
+  const double t_far = t_wall + boxExit(g.lo, g.hi, pg, dg, axis);
+  hit.t = t_far;
+  hit.normal_local = axisNormal(axis, dg[axis]);
+  hit.R_local_world = &g.R_local_world;
+  hit.uv = faceUv(og + t_far * dg, axis) + Eigen::Vector2d(1000.0 * g.id, 0);
+  hit.id = 100 + g.id;
+}
+
 }  // namespace
 
 std::optional<RayHit> World::Impl::castTunnel(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double max_range,
@@ -261,21 +332,8 @@ std::optional<RayHit> World::Impl::castTunnel(const Eigen::Vector3d& o, const Ei
   double t_enter = 0;
   for (int visited = 0; visited < n; ++visited) {
     const Segment& seg = segments[static_cast<std::size_t>(k)];
-    const Segment& next = segments[static_cast<std::size_t>((k + 1) % n)];
-    // Where the ray leaves this segment through one of its mitre planes.
-    double t_exit = kInf;
     int k_next = -1;
-    if (const double de = next.mitre_normal_world.dot(d); de > 1e-12) {
-      t_exit = next.mitre_normal_world.dot(next.origin_world - o) / de;
-      k_next = (k + 1) % n;
-    }
-    if (const double ds = seg.mitre_normal_world.dot(d); ds < -1e-12) {
-      const double t = seg.mitre_normal_world.dot(seg.origin_world - o) / ds;
-      if (t < t_exit) {
-        t_exit = t;
-        k_next = (k - 1 + n) % n;
-      }
-    }
+    double t_exit = mitreExit(segments, k, o, d, k_next);
     const Eigen::Vector3d ol = seg.R_local_world * (o - seg.origin_world);
     const Eigen::Vector3d dl = seg.R_local_world * d;
     const double u0 = seg.s0;
@@ -297,51 +355,13 @@ std::optional<RayHit> World::Impl::castTunnel(const Eigen::Vector3d& o, const Ei
     ProfileSurface surface;
     const double t_wall = profileExit(seg.profile, ol, dl, surface);
     if (t_wall < local.t) {
-      const Eigen::Vector3d p = ol + t_wall * dl;
-      local.t = t_wall;
-      local.material = surface == ProfileSurface::floor ? Material::floor
-                       : seg.texture_poor               ? Material::painted_wall
-                                                        : Material::concrete_wall;
-      switch (surface) {
-        case ProfileSurface::floor:
-          local.normal_local = Eigen::Vector3d::UnitZ();
-          local.uv = {u0 + p.x(), p.y()};
-          local.id = 1;
-          break;
-        case ProfileSurface::left:
-        case ProfileSurface::right:
-          local.normal_local = Eigen::Vector3d(0, surface == ProfileSurface::left ? -1.0 : 1.0, 0);
-          local.uv = {u0 + p.x(), p.z() + (surface == ProfileSurface::left ? 0.0 : 10.0)};
-          local.id = surface == ProfileSurface::left ? 2 : 3;
-          break;
-        default: {
-          const Eigen::Vector3d radial(0, p.y() - seg.profile.yc, p.z() - seg.profile.zc);
-          local.normal_local = -radial / seg.profile.radius;
-          local.uv = {u0 + p.x(), 20.0 + std::atan2(radial.y(), radial.z()) * seg.profile.radius};
-          local.id = 4;
-          break;
-        }
-      }
+      local = profileHit(seg, ol + t_wall * dl, t_wall, surface);
       if (surface != ProfileSurface::floor) {
         const double cos_incidence = std::max(std::abs(local.normal_local.dot(dl)), 0.3);
         local.t = std::max(t_enter, local.t - roughness(local.uv.x(), local.uv.y()) / cos_incidence);
       }
-      local.R_local_world = &seg.R_local_world;
-      if (surface == ProfileSurface::right && seg.gallery >= 0) {
-        // A gallery's mouth: the ray goes on into the gallery.
-        const Gallery& g = galleries[static_cast<std::size_t>(seg.gallery)];
-        const Eigen::Vector3d og = g.R_local_world * (o - g.origin_world), dg = g.R_local_world * d;
-        const Eigen::Vector3d pg = og + t_wall * dg;
-        if (pg.x() >= g.lo.x() && pg.x() <= g.hi.x() && pg.z() <= g.hi.z()) {
-          int axis;
-          const double t_far = t_wall + boxExit(g.lo, g.hi, pg, dg, axis);
-          local.t = t_far;
-          local.normal_local = axisNormal(axis, dg[axis]);
-          local.R_local_world = &g.R_local_world;
-          local.uv = faceUv(og + t_far * dg, axis) + Eigen::Vector2d(1000.0 * g.id, 0);
-          local.id = 100 + g.id;
-        }
-      }
+      if (surface == ProfileSurface::right && seg.gallery >= 0)
+        throughGalleryMouth(galleries[static_cast<std::size_t>(seg.gallery)], o, d, t_wall, local);
     }
     const double t_segment = std::min(local.t, t_limit);
     LocalHit objects;
