@@ -78,8 +78,10 @@ void simulatorSeeds(Seeds& seeds, const fs::path& scratch) {
       }
       const auto encoded = lg::encodeMessage(*message);
       if (per_kind[kind]++ < 3) seeds.add("fuzz_message_codec", std::string(1, static_cast<char>(kind)) + bytesOf(encoded));
-      if (const auto* packet = std::get_if<hal::LidarPacket>(&*message); packet && per_kind[kind] < 4)
+      if (const auto* packet = std::get_if<hal::LidarPacket>(&*message); packet && per_kind[kind] < 4) {
         seeds.add("fuzz_vlp16", bytesOf(packet->bytes));
+        seeds.add("fuzz_ros2_cdr", std::string(1, 8) + bytesOf(encoded));  // fuzz_ros2_cdr kind 8: VelodynePacket
+      }
       const auto t = static_cast<std::uint64_t>(hal::toNanoseconds(hal::stampOf(*message)));
       writer.write({channel_of_kind[kind], static_cast<std::uint32_t>(written++), t, t, encoded});
     }
@@ -87,6 +89,43 @@ void simulatorSeeds(Seeds& seeds, const fs::path& scratch) {
     seeds.addFile("fuzz_mcap_reader", log);
     seeds.addFile("fuzz_mcap_recover", log);
   }
+}
+
+// Small ROS 2 messages (fuzz_ros2_cdr: kind byte + CDR) and a bag of them
+// in our field log's channels (fuzz_bag_source): a 20-point PointCloud2 per
+// 0.1 s and a 4 x 3 RGB-D frame.
+void ros2Seeds(Seeds& seeds, const fs::path& scratch) {
+  lg::McapWriterOptions options;
+  options.chunk_size_bytes = 2048;
+  const fs::path bag = scratch / "seed_bag.mcap";
+  lg::McapWriter writer(bag, options);
+  std::map<std::size_t, std::uint16_t> channel_of_kind;
+  for (int i = 0; i < 6; ++i) {
+    hal::LidarScan scan;
+    scan.stamp = hal::timeFromSeconds(100.0 + 0.1 * i);
+    for (int p = 0; p < 20; ++p)
+      scan.points.push_back({0.5f * p, 1.0f - 0.1f * i, 0.2f, 7.0f, static_cast<std::uint16_t>(p % 16), 0.001f * p});
+    hal::RgbdFrame frame;
+    frame.stamp = scan.stamp;
+    frame.intrinsics = {4, 3, 2.0, 2.0, 2.0, 1.5};
+    frame.rgb.assign(3 * 4 * 3, static_cast<std::uint8_t>(40 * i));
+    frame.depth.assign(4 * 3, static_cast<std::uint16_t>(1000 + i));
+    for (const hal::SensorMessage& message : {hal::SensorMessage(scan), hal::SensorMessage(frame)}) {
+      const std::size_t kind = message.index();
+      if (!channel_of_kind.count(kind)) {
+        const auto& spec = lg::sensorChannelSpec(kind);
+        channel_of_kind[kind] = writer.addChannel({0, writer.addSchema(spec.schema), spec.topic, spec.message_encoding, {}});
+      }
+      const auto encoded = lg::encodeMessage(message);
+      // fuzz_ros2_cdr kinds: 0 PointCloud2, 7 RGBD
+      const char cdr_kind = std::holds_alternative<hal::RgbdFrame>(message) ? 7 : 0;
+      if (i < 2) seeds.add("fuzz_ros2_cdr", std::string(1, cdr_kind) + bytesOf(encoded));
+      const auto t = static_cast<std::uint64_t>(hal::toNanoseconds(scan.stamp));
+      writer.write({channel_of_kind[kind], static_cast<std::uint32_t>(i), t, t, encoded});
+    }
+  }
+  writer.close();
+  seeds.addFile("fuzz_bag_source", bag);
 }
 
 void deviceSeeds(Seeds& seeds) {
@@ -204,6 +243,7 @@ int main(int argc, char** argv) {
   Seeds seeds(out);
   simulatorSeeds(seeds, scratch);
   deviceSeeds(seeds);
+  ros2Seeds(seeds, scratch);
   cloudSeeds(seeds, scratch, data);
   textSeeds(seeds, data);
   fs::remove_all(scratch);
