@@ -41,11 +41,14 @@ endforeach()
 tslam_add_fuzzer(fuzz_lzf SOURCE fuzz_lzf.cpp INCLUDES ${PROJECT_SOURCE_DIR}/registration/src
   DEPENDS tslam::registration)
 
-set(text_formats g2o tum relations carmen config)
+# Each text format links only the library that reads it (not tslam::app).
+set(text_formats g2o tum relations carmen config site)
+set(text_format_libs tslam::graph tslam::evaluation tslam::evaluation tslam::hal tslam::config tslam::config)
 foreach(format IN LISTS text_formats)
   list(FIND text_formats ${format} index)
+  list(GET text_format_libs ${index} lib)
   math(EXPR index "${index} + 1")
-  tslam_add_fuzzer(fuzz_${format} SOURCE fuzz_text_formats.cpp DEFINE TSLAM_FUZZ_TEXT_FORMAT=${index} DEPENDS tslam::app)
+  tslam_add_fuzzer(fuzz_${format} SOURCE fuzz_text_formats.cpp DEFINE TSLAM_FUZZ_TEXT_FORMAT=${index} DEPENDS ${lib})
 endforeach()
 
 tslam_add_fuzzer(fuzz_mcap_reader SOURCE fuzz_mcap_reader.cpp DEPENDS tslam::hal)
@@ -62,6 +65,6 @@ endforeach()
 
 # The seed writer is a plain program (no -fsanitize=fuzzer main).
 add_executable(tslam_fuzz_seeds make_seeds.cpp)
-target_link_libraries(tslam_fuzz_seeds PRIVATE tslam::app BZip2::BZip2)
+target_link_libraries(tslam_fuzz_seeds PRIVATE tslam::config tslam::evaluation tslam::registration BZip2::BZip2)
 tslam_set_warnings(tslam_fuzz_seeds)
 add_dependencies(tslam_fuzzers tslam_fuzz_seeds)

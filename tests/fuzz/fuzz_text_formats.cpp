@@ -1,15 +1,24 @@
 // libFuzzer: the text formats on arbitrary bytes, one target per format
-// (TSLAM_FUZZ_TEXT_FORMAT: g2o, tum, relations, carmen, config). Each may only
-// refuse with its own documented error type; anything else is a finding.
+// (TSLAM_FUZZ_TEXT_FORMAT: g2o, tum, relations, carmen, config, site). Each
+// may only refuse with its own documented error type; anything else is a
+// finding. Each target links only its reader's library, so only its header.
 #include <cstddef>
 #include <cstdint>
 #include <sstream>
 #include <string>
 
-#include "tslam/app/config.hpp"
-#include "tslam/app/evaluation.hpp"
+#if TSLAM_FUZZ_TEXT_FORMAT == 1
 #include "tslam/graph/g2o_io.hpp"
+#elif TSLAM_FUZZ_TEXT_FORMAT == 2 || TSLAM_FUZZ_TEXT_FORMAT == 3
+#include "tslam/app/evaluation.hpp"
+#elif TSLAM_FUZZ_TEXT_FORMAT == 4
 #include "tslam/hal/carmen/carmen_log.hpp"
+#elif TSLAM_FUZZ_TEXT_FORMAT == 5
+#include "tslam/app/config.hpp"
+#elif TSLAM_FUZZ_TEXT_FORMAT == 6
+#include "tslam/app/config_schema.hpp"
+#include "tslam/app/site.hpp"
+#endif
 
 namespace {
 
@@ -41,8 +50,13 @@ void parse(const std::string& text) {
     tslam::app::parseConfig(text, "fuzz.yaml");
   } catch (const tslam::app::ConfigError&) {
   }
+#elif TSLAM_FUZZ_TEXT_FORMAT == 6
+  try {
+    tslam::app::parseSite(text, "fuzz.site.yaml");
+  } catch (const tslam::app::ConfigError&) {
+  }
 #else
-#error "TSLAM_FUZZ_TEXT_FORMAT: 1 g2o, 2 tum, 3 relations, 4 carmen, 5 config"
+#error "TSLAM_FUZZ_TEXT_FORMAT: 1 g2o, 2 tum, 3 relations, 4 carmen, 5 config, 6 site"
 #endif
 }
 

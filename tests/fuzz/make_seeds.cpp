@@ -15,6 +15,7 @@
 
 #include "tslam/app/config.hpp"
 #include "tslam/app/evaluation.hpp"
+#include "tslam/app/site.hpp"
 #include "tslam/hal/codec/wheel_can.hpp"
 #include "tslam/hal/codec/xsens_mt.hpp"
 #include "tslam/hal/devices/slcan.hpp"
@@ -59,6 +60,7 @@ void simulatorSeeds(Seeds& seeds, const fs::path& scratch) {
   config.sim.camera.enabled = false;
   config.sim.lidar.output = "packets";
   hal::sim::Simulator sim(config.sim);
+  seeds.add("fuzz_site", tslam::app::siteYaml(tslam::app::simulatorSite(sim)));
   std::map<std::size_t, int> per_kind;
   lg::McapWriterOptions options;
   options.chunk_size_bytes = 4096;
@@ -219,6 +221,11 @@ void textSeeds(Seeds& seeds, const std::optional<fs::path>& data) {
   seeds.add("fuzz_tum", tslam::app::eval::formatTumTrajectory(trajectory));
   seeds.add("fuzz_relations", "1305031102.175304 1305031102.275304 0.5 0.1 0 0 0 0.01\n"
                               "1305031102.275304 1305031102.375304 0.5 0.1 0 0 0 -0.02\n");
+  seeds.add("fuzz_site",  // docs/formats.md's example, with the optional keys
+            "frame: sps-ring-2026\nstation:\n  xyz_m: [10.0, -0.3, 0.0]\n  rpy_deg: [0, 0, 90]\ndoors:\n"
+            "  - id: door-01\n    xyz_m: [10, 400, 0.5]\n    rpy_deg: [0, 2, 90]\n    wall_thickness_m: 0.8\n"
+            "    sigma_position_m: 0.01\n    sigma_heading_deg: 0.05\nmonitors:\n  - id: mon-001\n"
+            "    xyz_m: [12, 150, 1.5]\n    reading_uSv_h: 0.25\n");
   seeds.add("fuzz_g2o", "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0 500 0 0 500 0 5000\nFIX 0\n");
   if (!data) return;
   for (const char* g2o : {"intel.g2o", "sphere2500.g2o", "parking-garage.g2o", "tinyGrid3D.g2o"})

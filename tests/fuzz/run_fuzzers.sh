@@ -13,7 +13,7 @@ build="${1:?usage: run_fuzzers.sh BUILD_DIR SECONDS [TARGET...]}"
 seconds="${2:?usage: run_fuzzers.sh BUILD_DIR SECONDS [TARGET...]}"
 shift 2
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(ply pcd lzf kitti g2o tum relations carmen config mcap_reader mcap_recover
+[ ${#targets[@]} -gt 0 ] || targets=(ply pcd lzf kitti g2o tum relations carmen config site mcap_reader mcap_recover
                                     message_codec ros2_cdr bag_source vlp16 slcan xsens)
 data="${TSLAM_DATA_DIR:-$here/../../../shared/data}"
 fuzz_bin="$build/tests/fuzz"
@@ -25,11 +25,12 @@ add_inputs() {  # target, glob
   mkdir -p "$seeds/fuzz_$1"
   for f in "$inputs"/$2; do [ -e "$f" ] && cp "$f" "$seeds/fuzz_$1/hostile_$(basename "$f")"; done
 }
-add_inputs mcap_reader '*.mcap'; add_inputs mcap_recover '*.mcap'; add_inputs pcd '*.pcd'; add_inputs ply '*.ply'
+add_inputs mcap_reader '*.mcap'; add_inputs mcap_recover '*.mcap'; add_inputs pcd '*.pcd'; add_inputs ply '*.ply'; add_inputs carmen '*.clf'
 dict_of() {
   case "$1" in
     mcap_reader|mcap_recover|bag_source) echo mcap ;;
     tum|relations) echo stamps ;;
+    site) echo config ;;
     message_codec|lzf|ros2_cdr) echo "" ;;
     *) echo "$1" ;;
   esac
