@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numbers>
 
 #include "carmen_test_util.hpp"
@@ -46,7 +48,9 @@ TEST_CASE("parseTimestamp converts decimal seconds to exact nanoseconds") {
   CHECK(toNanoseconds(*parseTimestamp("1211.520329")) == 1211520329000);
   CHECK(toNanoseconds(*parseTimestamp("12")) == 12000000000);
   CHECK(toNanoseconds(*parseTimestamp("0.123456789")) == 123456789);
-  for (const char* bad : {"", "-1.0", "1.2.3", "abc", "1.0123456789", "1e9", ".5x"}) {
+  CHECK(toNanoseconds(*parseTimestamp("9223372036.854775807")) == std::numeric_limits<std::int64_t>::max());
+  for (const char* bad :
+       {"", "-1.0", "1.2.3", "abc", "1.0123456789", "1e9", ".5x", "9223372036.854775808", "9762052857"}) {
     INFO(bad);
     CHECK_FALSE(parseTimestamp(bad).has_value());
   }

@@ -105,7 +105,17 @@ def cloud_inputs():
     write("ply_vertex_bomb.ply", (ply % "100000000").replace("binary_little_endian", "ascii") + "1 2 3\n")
 
 
+def text_inputs():
+    # fuzz_carmen: a ten-digit ipc_timestamp, 9762052857 s, overflowed int64
+    # nanoseconds (UBSan) and was kept as a wrapped stamp. The largest that
+    # fits, 9223372036.854775807 s, is still read.
+    odom = "ODOM 0.000000 0.000000 -0.002458 0.000000 0.000000 0.000000 %s nohost 0.000000\n"
+    write("carmen_stamp_overflow.clf", odom % "976052857.337284" + odom % "9762052857.0" +
+          odom % "9223372036.854775807" + odom % "9223372037.0")
+
+
 if __name__ == "__main__":
     OUT.mkdir(exist_ok=True)
     mcap_inputs()
     cloud_inputs()
+    text_inputs()

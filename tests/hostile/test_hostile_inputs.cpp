@@ -4,10 +4,13 @@
 #include <sys/resource.h>
 
 #include <catch2/catch.hpp>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include "test_support.hpp"
+#include "tslam/hal/carmen/carmen_log.hpp"
 #include "tslam/hal/log/mcap_reader.hpp"
 #include "tslam/hal/log/recover.hpp"
 #include "tslam/registration/cloud_io.hpp"
@@ -91,4 +94,16 @@ TEST_CASE("a chunk claiming 12 GiB uncompressed is refused before allocating, an
     const tslam::hal::log::McapReader fixed(dir / "fixed.mcap");
     CHECK(fixed.statistics().message_count == 6);
   }
+}
+
+TEST_CASE("a CARMEN stamp past what int64 nanoseconds hold is a bad line, not a wrapped time") {
+  // fuzz_carmen: 9762052857 s overflowed the nanoseconds (UBSan) and was kept.
+  const auto log = tslam::hal::carmen::readLog(input("carmen_stamp_overflow.clf"));
+  REQUIRE(log.odometry.size() == 2);
+  CHECK(tslam::hal::toNanoseconds(log.odometry[0].stamp) == 976052857337284000);
+  CHECK(tslam::hal::toNanoseconds(log.odometry[1].stamp) == std::numeric_limits<std::int64_t>::max());
+  REQUIRE(log.bad_lines.size() == 2);
+  CHECK(log.bad_lines[0].line == 2);
+  CHECK_THAT(log.bad_lines[0].reason, Contains("ipc_timestamp is '9762052857.0': not a timestamp"));
+  CHECK(log.bad_lines[1].line == 4);
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -260,6 +261,8 @@ std::optional<Time> parseTimestamp(std::string_view text) {
     if (digit < '0' || digit > '9') return std::nullopt;
     nanos = nanos * 10 + (digit - '0');
   }
+  // Ten digits reach 9999999999 s, past what int64 nanoseconds hold (year 2262).
+  if (seconds > (std::numeric_limits<std::int64_t>::max() - nanos) / 1'000'000'000) return std::nullopt;
   return timeFromNanoseconds(seconds * 1'000'000'000 + nanos);
 }
 

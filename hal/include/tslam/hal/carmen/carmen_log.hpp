@@ -85,7 +85,8 @@ using LineRecord = std::variant<OdometryRecord, LaserRecord, ParamRecord, Skippe
 LineRecord parseLine(std::string_view line, std::size_t line_number);
 
 // Seconds with up to nine decimals ("976052857.337530") to exact nanoseconds;
-// nullopt if the text is not a plain non-negative decimal number.
+// nullopt if the text is not a plain non-negative decimal number, or is
+// later than int64 nanoseconds reach (9223372036.854775807 s).
 std::optional<Time> parseTimestamp(std::string_view text);
 
 // The beam geometry CARMEN assumes for FLASER/RLASER lines, which give only
