@@ -5,7 +5,7 @@ tslam_add_test_suite(tslam_hostile_tests
   SOURCES
     test_hostile_inputs.cpp
     test_hostile_cli.cpp
-  DEPENDS tslam::hal tslam::registration)
+  DEPENDS tslam::hal tslam::registration tslam::evaluation)
 target_compile_definitions(tslam_hostile_tests PRIVATE
   TSLAM_HOSTILE_INPUTS="${CMAKE_CURRENT_SOURCE_DIR}/inputs"
   TSLAM_TUNNELSLAM_EXE="$<TARGET_FILE:tunnelslam>"

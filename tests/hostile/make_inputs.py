@@ -112,6 +112,12 @@ def text_inputs():
     odom = "ODOM 0.000000 0.000000 -0.002458 0.000000 0.000000 0.000000 %s nohost 0.000000\n"
     write("carmen_stamp_overflow.clf", odom % "976052857.337284" + odom % "9762052857.0" +
           odom % "9223372036.854775807" + odom % "9223372037.0")
+    # fuzz_carmen: retiming summed the stamps (ns) in an int64: 2 x 9e18 overflowed.
+    write("carmen_retime_overflow.clf", odom % "0.0" + odom % "9000000000.0" + odom % "9000000000.0")
+    # fuzz_tum, fuzz_relations: the same stamps through the evaluation's
+    # readers; twenty digits went through llround of 9.3e19 ns (undefined).
+    write("tum_stamp_overflow.tum", "1305031102.175304 0 0 0 0 0 0 1\n9305031102.475304 0.5 0.3 0 0 0 0 1\n")
+    write("relations_stamp_overflow.txt", "93050311020000000000.5 93050311020000000001.5 0.5 0.1 0 0 0 0.01\n")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "test_support.hpp"
+#include "tslam/app/evaluation.hpp"
 #include "tslam/hal/carmen/carmen_log.hpp"
 #include "tslam/hal/log/mcap_reader.hpp"
 #include "tslam/hal/log/recover.hpp"
@@ -106,4 +107,22 @@ TEST_CASE("a CARMEN stamp past what int64 nanoseconds hold is a bad line, not a 
   CHECK(log.bad_lines[0].line == 2);
   CHECK_THAT(log.bad_lines[0].reason, Contains("ipc_timestamp is '9762052857.0': not a timestamp"));
   CHECK(log.bad_lines[1].line == 4);
+}
+
+TEST_CASE("a TUM or relations stamp past int64 nanoseconds is a named error, not a wrapped time") {
+  namespace eval = tslam::app::eval;
+  CHECK_THROWS_WITH(eval::readTumTrajectory(input("tum_stamp_overflow.tum")),
+                    Contains("tum_stamp_overflow.tum:2") && Contains("'9305031102.475304': out of range"));
+  CHECK_THROWS_WITH(eval::readRelations(input("relations_stamp_overflow.txt")),
+                    Contains("relations_stamp_overflow.txt:1") && Contains("timestamp1") && Contains("out of range"));
+}
+
+TEST_CASE("retiming a CARMEN log whose stamps sum past int64 nanoseconds averages them exactly") {
+  // fuzz_carmen: the window sums of 0, 9e18, 9e18 ns overflowed (UBSan).
+  auto log = tslam::hal::carmen::readLog(input("carmen_retime_overflow.clf"));
+  REQUIRE(log.odometry.size() == 3);
+  tslam::hal::carmen::retimeInFileOrder(log, 5);
+  CHECK(tslam::hal::toNanoseconds(log.odometry[0].stamp) == 0);
+  CHECK(tslam::hal::toNanoseconds(log.odometry[1].stamp) == 6'000'000'000'000'000'000);
+  CHECK(tslam::hal::toNanoseconds(log.odometry[2].stamp) == 9'000'000'000'000'000'000);
 }

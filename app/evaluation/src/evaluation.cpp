@@ -63,6 +63,9 @@ double number(const std::string& text, const std::string& source, std::size_t li
 hal::Time stamp(const std::string& text, const std::string& source, std::size_t line, const char* what) {
   if (const auto exact = hal::carmen::parseTimestamp(text)) return *exact;
   const double seconds = number(text, source, line, what);
+  // int64 nanoseconds hold +-9.22e9 s; past that llround's result is undefined.
+  if (std::abs(seconds) > 9.2e9)
+    throw EvaluationError(where(source, line) + what + " is '" + text + "': out of range (|t| > 9.2e9 s)");
   return hal::timeFromNanoseconds(std::llround(seconds * 1e9));
 }
 

@@ -351,9 +351,11 @@ RetimeStats retimeInFileOrder(LogContents& log, std::size_t window_lines) {
   for (auto& r : log.lasers) lines.push_back({r.line, r.logged_stamp, &r.stamp});
   std::sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a.number < b.number; });
   const std::size_t n = lines.size();
-  // Prefix sums of the logged stamps in ns, relative to the first (no overflow).
+  // Prefix sums of the logged stamps in ns, relative to the first, in 128
+  // bits: two stamps near 2^63 ns already overflow an int64 sum.
+  __extension__ using Sum = __int128;
   const std::int64_t base = n ? toNanoseconds(lines.front().logged) : 0;
-  std::vector<std::int64_t> prefix(n + 1, 0);
+  std::vector<Sum> prefix(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + (toNanoseconds(lines[i].logged) - base);
 
   RetimeStats stats;
@@ -370,8 +372,9 @@ RetimeStats retimeInFileOrder(LogContents& log, std::size_t window_lines) {
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t half = std::min({window_lines, i, n - 1 - i});
     const std::size_t from = i - half, to = i + half + 1;
-    std::int64_t mean_ns = base + (prefix[to] - prefix[from]) / static_cast<std::int64_t>(to - from);
-    if (previous_ns) mean_ns = std::max(mean_ns, *previous_ns + 1000);
+    std::int64_t mean_ns = base + static_cast<std::int64_t>((prefix[to] - prefix[from]) / static_cast<Sum>(to - from));
+    constexpr std::int64_t kLatest = std::numeric_limits<std::int64_t>::max();
+    if (previous_ns) mean_ns = std::max(mean_ns, *previous_ns > kLatest - 1000 ? kLatest : *previous_ns + 1000);
     previous_ns = mean_ns;
     const double shift_s = std::abs(static_cast<double>(mean_ns - toNanoseconds(lines[i].logged))) * 1e-9;
     stats.max_shift_s = std::max(stats.max_shift_s, shift_s);
