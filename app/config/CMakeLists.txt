@@ -2,6 +2,8 @@
 # source holds each file's text.
 file(GLOB profile_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/profiles/*.yaml)
 list(SORT profile_files)
+# An edited profile re-runs the configure step (file(READ) alone would not).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${profile_files})
 set(TSLAM_PROFILE_ENTRIES "")
 foreach(file ${profile_files})
   get_filename_component(name ${file} NAME_WE)

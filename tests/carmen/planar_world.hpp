@@ -30,9 +30,20 @@ inline void addBox(std::vector<Segment>& walls, double x0, double y0, double x1,
 }
 
 // Outer walls 16 x 10 m, the block inside 12 x 6 m: a 2 m corridor loop.
-inline std::vector<Segment> corridorLoop() {
+// With open_doorways two 1 m gaps in the outer wall look out into nothing
+// (beams through them get no return).
+inline std::vector<Segment> corridorLoop(bool open_doorways = false) {
   std::vector<Segment> walls;
-  addBox(walls, -8, -5, 8, 5);
+  if (open_doorways) {
+    walls.push_back({{-8, -5}, {8, -5}});
+    walls.push_back({{8, -5}, {8, 5}});
+    walls.push_back({{8, 5}, {0.5, 5}});  // gap x in [-0.5, 0.5] at the top
+    walls.push_back({{-0.5, 5}, {-8, 5}});
+    walls.push_back({{-8, 5}, {-8, 0.5}});  // gap y in [-0.5, 0.5] on the left
+    walls.push_back({{-8, -0.5}, {-8, -5}});
+  } else {
+    addBox(walls, -8, -5, 8, 5);
+  }
   addBox(walls, -6, -3, 6, 3);
   // Pillars and recesses along the corridors.
   for (double x : {-5.0, -1.5, 2.5, 6.0}) addBox(walls, x, 4.6, x + 0.4, 5.0);
@@ -60,14 +71,16 @@ inline double castRay(const std::vector<Segment>& walls, const Eigen::Vector2d& 
   return best;
 }
 
-// Once around the loop's centreline (a 14 x 8 m rectangle) counter-clockwise
-// at 0.5 m/s, turning on the spot at 0.5 rad/s in the corners, sampled at 100 Hz.
-inline std::vector<Pose2d> loopTrajectory() {
+// Along the loop's centreline (a 14 x 8 m rectangle) counter-clockwise at
+// 0.5 m/s, turning on the spot at 0.5 rad/s in the corners, sampled at 100 Hz:
+// `sides` sides (4: once around, 8: twice, 2: an L that never returns).
+inline std::vector<Pose2d> loopTrajectory(int sides = 4) {
   std::vector<Pose2d> path;
   const double dt = 0.01, speed = 0.5, turn_rate = 0.5;
   Pose2d p{0.0, -7.0, -4.0, 0.0};
   path.push_back(p);
-  for (double length : {14.0, 8.0, 14.0, 8.0}) {
+  for (int side = 0; side < sides; ++side) {
+    const double length = side % 2 == 0 ? 14.0 : 8.0;
     for (double driven = 0; driven < length - 1e-9; driven += speed * dt) {
       p.t += dt;
       p.x += speed * dt * std::cos(p.theta);
@@ -117,9 +130,20 @@ class LoggerClock {
   int lines_in_window_ = 0;
 };
 
-inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1, double burst_s = 0.0) {
-  const auto walls = corridorLoop();
-  const auto path = loopTrajectory();
+// The world and the odometry's errors.
+struct PlanarWorld {
+  int sides = 4;                // of the loop driven (loopTrajectory)
+  bool open_doorways = false;   // gaps in the outer wall: beams into nothing
+  double odometry_scale = 1.02;           // odometry distance / true distance
+  double yaw_drift_deg_per_m = 1.5;       // odometry heading error per metre driven
+  double max_range_m = 80.0;              // the laser's maximum range
+  double no_return_m = 81.91;             // what it writes for nothing seen (a SICK LMS at 80 m)
+};
+
+inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1, double burst_s = 0.0,
+                             const PlanarWorld& world = {}) {
+  const auto walls = corridorLoop(world.open_doorways);
+  const auto path = loopTrajectory(world.sides);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
   PlanarLog log;
@@ -127,14 +151,15 @@ inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1
   Pose2d odom;  // starts where the log's odometry frame says: its own origin
   LoggerClock clock(burst_s);
   for (std::size_t i = 0; i < path.size(); ++i) {
-    if (i > 0) {  // odometry: 2 % long, 1.5 deg/m yaw drift, small noise
+    if (i > 0) {  // odometry: 2 % long, 1.5 deg/m yaw drift (by default), small noise
       const Pose2d& a = path[i - 1];
       const Pose2d& b = path[i];
       const double c = std::cos(a.theta), s = std::sin(a.theta);
       const double dx = c * (b.x - a.x) + s * (b.y - a.y), dy = -s * (b.x - a.x) + c * (b.y - a.y);
       const double driven = std::hypot(dx, dy);
-      const double dtheta = (b.theta - a.theta) * 1.01 + driven * 1.5 * std::numbers::pi / 180 + n(rng) * 1e-4;
-      const double fx = dx * 1.02 + n(rng) * 1e-4, fy = dy;
+      const double dtheta = (b.theta - a.theta) * 1.01 +
+                            driven * world.yaw_drift_deg_per_m * std::numbers::pi / 180 + n(rng) * 1e-4;
+      const double fx = dx * world.odometry_scale + n(rng) * 1e-4, fy = dy;
       odom.x += std::cos(odom.theta) * fx - std::sin(odom.theta) * fy;
       odom.y += std::sin(odom.theta) * fx + std::cos(odom.theta) * fy;
       odom.theta += dtheta;
@@ -154,7 +179,8 @@ inline PlanarLog simulateLog(std::uint32_t seed = 7, double laser_offset_m = 0.1
       for (int beam = 0; beam <= 180; ++beam) {
         const double angle = p.theta - std::numbers::pi / 2 + beam * std::numbers::pi / 180;
         const double range = castRay(walls, laser, angle);
-        line += " " + number(std::isfinite(range) && range < 80 ? range + n(rng) * 0.01 : 81.91);
+        line += " " + number(std::isfinite(range) && range < world.max_range_m ? range + n(rng) * 0.01
+                                                                                : world.no_return_m);
       }
       const double lx = odom.x + laser_offset_m * std::cos(odom.theta),
                    ly = odom.y + laser_offset_m * std::sin(odom.theta);

@@ -41,6 +41,20 @@ void describe(ConfigVisitor& v, g::NeighbourConfig& c) {
           "skip this many immediate predecessors (already linked by odometry)", Range::atLeast(0));
 }
 
+void describe(ConfigVisitor& v, g::ConsistencyConfig& c) {
+  v.field("closure_sigma_m", c.closure_sigma_m, "each loop closure's own doubt in translation", Range::positive());
+  v.field("closure_sigma_deg", c.closure_sigma_deg, "each loop closure's own doubt in rotation", Range::positive());
+  v.field("chain_sigma_per_sqrt_m", c.chain_sigma_per_sqrt_m,
+          "odometry chain's translation doubt per sqrt(metre) of path between two closures' ends", Range::positive());
+  v.field("chain_sigma_deg_per_sqrt_m", c.chain_sigma_deg_per_sqrt_m,
+          "odometry chain's heading doubt per sqrt(metre) of path (also grows sideways)", Range::positive());
+  v.field("chain_drift_deg_per_m", c.chain_drift_deg_per_m,
+          "odometry chain's systematic heading drift per metre of path (sideways: its integral)", Range::atLeast(0));
+  v.field("max_span_m", c.max_span_m, "closures whose ends are farther apart along the path are not compared",
+          Range::positive());
+  v.field("gate_sigmas", c.gate_sigmas, "two closures disagree beyond this many sigmas", Range::positive());
+}
+
 }  // namespace
 
 void describe(ConfigVisitor& v, g::GraphConfig& c) {
@@ -52,6 +66,12 @@ void describe(ConfigVisitor& v, g::GraphConfig& c) {
             [&] { describe(v, c.prior_kernel); });
   v.section("neighbours", "keyframe neighbour search (k-d tree over vertex positions)",
             [&] { describe(v, c.neighbours); });
+  v.field("check_loop_consistency", c.check_loop_consistency,
+          "before each batch solve, switch off loop closures that disagree with the others (pairwise consistency)");
+  v.section("loop_consistency", "pairwise consistency of loop closures over the odometry chain",
+            [&] { describe(v, c.loop_consistency); });
+  v.field("graduate_dcs", c.graduate_dcs,
+          "batch solves graduate DCS: Phi times 100, then 10, then as configured (a drifted start's true closures pull)");
   v.field("chordal_init", c.chordal_init, "chordal initialisation (Carlone et al. 2015) before the batch solve");
 }
 

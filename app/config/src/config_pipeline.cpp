@@ -114,6 +114,18 @@ void describe(ConfigVisitor& v, LoopClosureConfig& c) {
   v.field("coarse_correspondence_m", c.coarse_correspondence_m,
           "correspondence distance of the coarse ICP from the place hypothesis", Range::positive());
   v.field("min_fitness", c.min_fitness, "closures below this fitness are dropped", Range::between(0, 1));
+  v.choice("matcher", c.matcher, {"hypothesis", "correlative"},
+           "hypothesis: the place hypothesis and the coarse ICP; correlative: branch-and-bound search over the gate "
+           "(planar scans)");
+  v.field("max_window_m", c.max_window_m, "correlative: the search window's half-width at most (the gate's extent)",
+          Range::positive());
+  v.field("correlative_resolution_m", c.correlative_resolution_m, "correlative: the finest grid cell",
+          Range::positive());
+  v.field("correlative_min_score", c.correlative_min_score,
+          "correlative: a best pose whose mean cell probability is below this is no reliable match",
+          Range::between(0, 1));
+  v.field("submap_keyframes", c.submap_keyframes,
+          "correlative: keyframes on either side of the candidate along the path in its submap", Range::atLeast(0));
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // Loop closure beyond the neighbours' reach: candidates inside the current
-// keyframe's uncertainty, registered from a place hypothesis, gated.
+// keyframe's uncertainty, registered from a place hypothesis (or found by a
+// correlative search over their submap), gated.
 #include "tslam/geometry/rotation.hpp"
 #include "tslam/app/loop_closure.hpp"
 
@@ -85,11 +86,15 @@ double positionGateDistanceSq(const Eigen::Vector3d& offset_world, const Eigen::
   return offset_world.dot(floored(gate_covariance_world, config.sigma_floor_m).ldlt().solve(offset_world));
 }
 
-bool beyondNeighbourReach(const Eigen::Matrix3d& gate_covariance_world, double icp_basin_m,
-                          const LoopClosureConfig& config) {
+double gateExtent(const Eigen::Matrix3d& gate_covariance_world, const LoopClosureConfig& config) {
   const double largest_variance =
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(gate_covariance_world, Eigen::EigenvaluesOnly).eigenvalues()(2);
-  return std::sqrt(config.gate_chi2 * std::max(largest_variance, 0.0)) > icp_basin_m;
+  return std::sqrt(config.gate_chi2 * std::max(largest_variance, 0.0));
+}
+
+bool beyondNeighbourReach(const Eigen::Matrix3d& gate_covariance_world, double icp_basin_m,
+                          const LoopClosureConfig& config) {
+  return gateExtent(gate_covariance_world, config) > icp_basin_m;
 }
 
 std::vector<LoopCandidate> gateCandidates(const Eigen::Isometry3d& T_world_current,
@@ -116,14 +121,33 @@ std::optional<LoopClosure> LoopClosureSearch::search(const Eigen::Isometry3d& T_
                                                      const Eigen::Matrix3d& gate_covariance_world,
                                                      const registration::PreparedCloud& cloud,
                                                      const std::vector<LoopCandidate>& candidates,
-                                                     const CloudLookup& cloud_of) {
+                                                     const CloudLookup& cloud_of, const SubmapLookup& submap_of) {
   ++stats_.searches;
+  const bool correlative = config_.matcher == "correlative" && submap_of;
+  // The correlative search's half-width: the gate's extent, at least the
+  // coarse ICP's reach, at most max_window_m.
+  const double window_m =
+      std::clamp(gateExtent(gate_covariance_world, config_), config_.coarse_correspondence_m, config_.max_window_m);
   std::vector<LoopClosure> fitted;
+  std::vector<Eigen::Vector3d> searched;  // correlative: candidates whose window was searched
   for (const auto& candidate : candidates) {
+    const Eigen::Vector3d p_world = candidate.T_world_candidate.translation();
+    // A neighbour's submap inside a searched window is the same place again.
+    if (correlative && std::any_of(searched.begin(), searched.end(), [&](const Eigen::Vector3d& q) {
+          return (q - p_world).norm() < window_m / 2;
+        }))
+      continue;
     ++stats_.candidates;
     const auto target = cloud_of(candidate.id);
-    if (auto closure = verify(T_world_current, gate_covariance_world, cloud, candidate, *target))
-      fitted.push_back(std::move(*closure));
+    std::optional<LoopClosure> closure;
+    if (correlative) {
+      searched.push_back(p_world);
+      if (const auto guess = correlativeGuess(T_world_current, window_m, cloud, candidate, submap_of(candidate.id)))
+        closure = refine(T_world_current, gate_covariance_world, cloud, candidate, *target, *guess, *guess);
+    } else {
+      closure = verify(T_world_current, gate_covariance_world, cloud, candidate, *target);
+    }
+    if (closure) fitted.push_back(std::move(*closure));
   }
   if (fitted.empty()) return std::nullopt;
   const auto best = std::max_element(fitted.begin(), fitted.end(), [](const LoopClosure& a, const LoopClosure& b) {
@@ -141,26 +165,57 @@ std::optional<LoopClosure> LoopClosureSearch::search(const Eigen::Isometry3d& T_
   return *best;
 }
 
+std::optional<Eigen::Isometry3d> LoopClosureSearch::correlativeGuess(const Eigen::Isometry3d& T_world_current,
+                                                                     double window_m,
+                                                                     const registration::PreparedCloud& cloud,
+                                                                     const LoopCandidate& candidate,
+                                                                     const std::vector<Eigen::Vector2d>& submap_xy) {
+  registration::CorrelativeMatcherConfig matcher;
+  matcher.resolution_m = config_.correlative_resolution_m;
+  matcher.hit_sigma_m = config_.correlative_resolution_m;
+  matcher.min_score = config_.correlative_min_score;
+  const registration::CorrelativeScanMatcher search(submap_xy, matcher);
+  const auto match = search.match(registration::planarPoints(cloud.positions()),
+                                  candidate.T_world_candidate.inverse() * T_world_current,
+                                  {window_m, window_m, config_.max_rotation_deg});
+  if (!match.reliable) {
+    ++stats_.rejected_no_match;
+    return std::nullopt;
+  }
+  return match.T_target_source;
+}
+
 std::optional<LoopClosure> LoopClosureSearch::verify(const Eigen::Isometry3d& T_world_current,
                                                      const Eigen::Matrix3d& gate_covariance_world,
                                                      const registration::PreparedCloud& cloud,
                                                      const LoopCandidate& candidate,
                                                      const registration::PreparedCloud& target) {
-  const Eigen::Isometry3d T_guess = placeHypothesis(candidate.T_world_candidate, T_world_current);
-  const auto prior = hypothesisPrior(T_guess);
-  const auto coarse = coarse_.align(cloud, target, T_guess, prior);
+  const Eigen::Isometry3d T_hypothesis = placeHypothesis(candidate.T_world_candidate, T_world_current);
+  const auto coarse = coarse_.align(cloud, target, T_hypothesis, hypothesisPrior(T_hypothesis));
   if (!coarse.ok()) {
     ++stats_.rejected_fitness;
     return std::nullopt;
   }
-  auto fine = fine_.align(cloud, target, coarse.T_target_source, prior);
+  // The robot was not at that keyframe's place when the fine match ends far
+  // from it (the hypothesis is within half the keyframe spacing of the truth
+  // for the right candidate).
+  return refine(T_world_current, gate_covariance_world, cloud, candidate, target, coarse.T_target_source,
+                T_hypothesis);
+}
+
+std::optional<LoopClosure> LoopClosureSearch::refine(const Eigen::Isometry3d& T_world_current,
+                                                     const Eigen::Matrix3d& gate_covariance_world,
+                                                     const registration::PreparedCloud& cloud,
+                                                     const LoopCandidate& candidate,
+                                                     const registration::PreparedCloud& target,
+                                                     const Eigen::Isometry3d& T_guess,
+                                                     const Eigen::Isometry3d& reference) {
+  auto fine = fine_.align(cloud, target, T_guess, hypothesisPrior(reference));
   if (!fine.ok() || fine.fitness < config_.min_fitness) {
     ++stats_.rejected_fitness;
     return std::nullopt;
   }
-  // The robot was not at that keyframe's place (the hypothesis is within
-  // half the keyframe spacing of the truth for the right candidate).
-  if (fine.T_target_source.translation().norm() > config_.coarse_correspondence_m) {
+  if ((fine.T_target_source.translation() - reference.translation()).norm() > config_.coarse_correspondence_m) {
     ++stats_.rejected_off_place;
     return std::nullopt;
   }

@@ -9,6 +9,7 @@
 #include "tslam/app/door_detector.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
 #include "tslam/geometry/rotation.hpp"
+#include "tslam/graph/loop_consistency.hpp"
 
 namespace tslam::app {
 
@@ -286,7 +287,7 @@ bool Pipeline::anchorAtDoor(graph::VertexId id, const registration::PointCloud& 
 // positions; otherwise just index the new vertex.
 void Pipeline::optimiseAfterKeyframe(graph::VertexId id, bool anchored, bool closed_distant_loop) {
   if (anchored || closed_distant_loop) {
-    optimise(setup_.graph.batch);
+    optimiseBatch();
     if (anchored) calibrateOdometryScale(id);
   } else if (++keyframes_since_optimisation_ >= setup_.pipeline.optimisation.every_keyframes) {
     optimise(setup_.graph.incremental);
@@ -347,6 +348,26 @@ void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_wo
 void Pipeline::optimise(const graph::LmOptions& options) {
   StopWatch watch(timing_.optimise_ms);
   graph_.optimize(options);
+  afterOptimisation();
+}
+
+// A full solve moves the map most: false closures are switched off first,
+// and DCS is graduated (loop_consistency.hpp: from a drifted start DCS at its
+// own Phi would refuse the true closures too).
+void Pipeline::optimiseBatch() {
+  const auto& g = setup_.graph;
+  if (!g.check_loop_consistency && !g.graduate_dcs) return optimise(g.batch);
+  StopWatch watch(timing_.optimise_ms);
+  if (g.check_loop_consistency)
+    stats_.loop_closures_refused += graph::switchOffInconsistentLoopClosures(graph_, g.loop_consistency).rejected.size();
+  if (g.graduate_dcs)
+    graph::optimizeGraduated(graph_, g.batch);
+  else
+    graph_.optimize(g.batch);
+  afterOptimisation();
+}
+
+void Pipeline::afterOptimisation() {
   ++stats_.optimisations;
   keyframes_since_optimisation_ = 0;
   index_.rebuild(graph_);
@@ -354,7 +375,7 @@ void Pipeline::optimise(const graph::LmOptions& options) {
 
 void Pipeline::finish() {
   processReadyClouds(true);
-  if (graph_.vertices().size() > 1) optimise(setup_.graph.batch);
+  if (graph_.vertices().size() > 1) optimiseBatch();
 }
 
 }  // namespace tslam::app

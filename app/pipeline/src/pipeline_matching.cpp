@@ -200,8 +200,9 @@ bool Pipeline::closeDistantLoop(graph::VertexId id, const registration::Prepared
   const Eigen::Matrix3d gate = gateCovariance(marginal_world, T_world_current, current.distance_since_anchor_m, config);
   if (!beyondNeighbourReach(gate, setup_.registration.icp.max_correspondence_distance_m, config)) return false;
   const auto candidates = gateCandidates(T_world_current, gate, earlier, config);
-  const auto closure = distant_loops_.search(T_world_current, gate, cloud, candidates,
-                                             [this](graph::VertexId k) { return store_.get(k); });
+  const auto closure = distant_loops_.search(
+      T_world_current, gate, cloud, candidates, [this](graph::VertexId k) { return store_.get(k); },
+      [this](graph::VertexId k) { return submapPoints(k); });
   if (!closure) return false;
   tieToEarlier(closure->target);
   graph::Edge edge;
@@ -218,6 +219,22 @@ bool Pipeline::closeDistantLoop(graph::VertexId id, const registration::Prepared
   graph_.addEdge(edge);
   ++stats_.loop_closures;
   return true;
+}
+
+// One scan sees a corridor; with its path neighbours' it sees the doors and
+// corners that tell one corridor from the next.
+std::vector<Eigen::Vector2d> Pipeline::submapPoints(graph::VertexId centre) {
+  const int n = setup_.pipeline.loop_closure.submap_keyframes;
+  const Eigen::Isometry3d T_centre_world = graph_.estimate(centre).inverse();
+  std::vector<Eigen::Vector2d> points;
+  for (graph::VertexId k = centre - n; k <= centre + n; ++k) {
+    if (!graph_.hasVertex(k)) continue;
+    const auto cloud = store_.get(k);
+    if (!cloud) continue;
+    const Eigen::Isometry3d T_centre_k = T_centre_world * graph_.estimate(k);
+    for (const auto& p : cloud->positions()) points.push_back((T_centre_k * p.cast<double>()).head<2>());
+  }
+  return points;
 }
 
 }  // namespace tslam::app

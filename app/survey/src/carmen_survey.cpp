@@ -7,6 +7,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <sstream>
+#include <string>
 
 #include "tslam/geometry/rotation.hpp"
 #include "tslam/app/evaluation.hpp"
@@ -107,6 +109,9 @@ void writeCarmenReport(const std::filesystem::path& path, const hal::carmen::Car
   j["odometry_poses"] = source.odometryCount();
   j["odometry_from_laser_lines"] = source.odometryFromLaserLines();
   j["extrinsic_mismatches"] = source.extrinsicMismatches();
+  j["no_return_readings"] = source.noReturnReadings();
+  j["laser_readings"] = source.laserReadings();
+  if (const auto maximum = source.maximumRangeFromLog()) j["maximum_range_from_log_m"] = *maximum;
   j["reordered_lines"] = source.reorderedLines();
   const auto& retimed = source.retiming();
   j["retiming"] = {{"window_lines", retimed.window_lines},
@@ -161,6 +166,18 @@ void requireReplayable(const hal::carmen::CarmenSource& source) {
   requireForwardStamps(log);
 }
 
+// "dropped 68313 of 2453580 laser readings as no return (at the scan's
+// maximum range: 81.83 m, the log's largest reading)".
+std::string noReturnNote(const hal::carmen::CarmenSource& source) {
+  std::ostringstream o;
+  o << "dropped " << source.noReturnReadings() << " of " << source.laserReadings()
+    << " laser readings as no return (at the scan's maximum range";
+  if (const auto maximum = source.maximumRangeFromLog())
+    o << ": " << std::fixed << std::setprecision(2) << *maximum << " m, the log's largest reading";
+  o << ")";
+  return o.str();
+}
+
 }  // namespace
 
 // The planar profile (app/config/profiles/planar.yaml) with the laser's
@@ -194,6 +211,7 @@ SurveySummary runCarmenSurvey(const Config& config, const std::filesystem::path&
   SurveyInput input;
   input.name = log.string();
   input.source = &source;
+  input.notes.push_back(noReturnNote(source));
   if (!source.log().lasers.empty())
     input.expected_duration_s = hal::toSeconds(source.log().lasers.back().stamp - source.log().lasers.front().stamp);
   SurveySummary summary = runSurvey(planar, input, options);

@@ -222,6 +222,7 @@ void summariseRun(const Pipeline& pipeline, const SurveyInput& input, SurveySumm
   if (input.ground_truth) summary.error = scoreAgainstTruth(pipeline, input.ground_truth);
   summary.map_consistency = mapConsistency(surveyMap(pipeline, kConsistencyVoxel_m));
   summary.health = input.source->health();
+  summary.notes = input.notes;
   summary.peak_rss_mib = peakRssMiB();
 }
 
@@ -353,7 +354,9 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
                         {"rejected_off_place", d.rejected_off_place},
                         {"rejected_gate", d.rejected_gate},
                         {"rejected_ambiguous", d.rejected_ambiguous},
+                        {"rejected_no_match", d.rejected_no_match},
                         {"covariance_failures", d.covariance_failures}};
+  j["loop_closures_refused"] = p.loop_closures_refused;
   const auto& m = s.map_consistency;
   j["map_consistency"] = {{"mean_entropy", std::isfinite(m.mean_entropy) ? nlohmann::json(m.mean_entropy) : nlohmann::json()},
                           {"points_scored", m.points_scored},
@@ -365,6 +368,7 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
   j["peak_rss_mib"] = s.peak_rss_mib;
   j["stopped_early"] = s.stopped_early;
   j["segment"] = s.segment;
+  j["notes"] = s.notes;
   j["health"] = nlohmann::json::object();
   for (const auto& h : s.health)
     j["health"][h.stream] = {{"state", hal::toString(h.health.state)}, {"reason", h.health.reason}};
@@ -392,9 +396,13 @@ std::string formatSummary(const SurveySummary& s) {
   const auto& d = s.pipeline.distant_loops;
   o << "  distant loops   " << d.accepted << " closed, " << d.searches << " searches, " << d.candidates
     << " candidates, " << d.rejected_fitness << " poor fit, " << d.rejected_off_place << " off their place, "
-    << d.rejected_gate << " outside the gate, " << d.rejected_ambiguous << " ambiguous"
+    << d.rejected_gate << " outside the gate, " << d.rejected_ambiguous << " ambiguous, " << d.rejected_no_match
+    << " no reliable match"
     << (s.loop_closures == 0 ? " (no loop closed: the map holds by odometry, scan matching and doors alone)" : "")
     << "\n";
+  if (s.pipeline.loop_closures_refused > 0)
+    o << "  loops refused   " << s.pipeline.loop_closures_refused << " of " << s.loop_closures
+      << " loop closures switched off as inconsistent with the others\n";
   const auto& m = s.map_consistency;
   if (m.points_scored > 0)
     o << "  map entropy     " << std::setprecision(3) << m.mean_entropy << std::setprecision(2) << " (mean over "
@@ -415,6 +423,7 @@ std::string formatSummary(const SurveySummary& s) {
     << t.sms_ms << ", neighbours " << t.neighbours_ms << ", loop closure " << t.loop_closure_ms << ", doors "
     << t.doors_ms << ", optimise " << t.optimise_ms << ", store " << t.store_ms << "\n";
   o << "  peak memory     " << s.peak_rss_mib << " MiB\n";
+  for (const auto& note : s.notes) o << "  note            " << note << "\n";
   for (const auto& h : s.health)
     if (h.health.state != hal::HealthState::ok)
       o << "  health          " << h.stream << " " << hal::toString(h.health.state) << ": " << h.health.reason << "\n";

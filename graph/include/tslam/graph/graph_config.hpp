@@ -2,6 +2,7 @@
 // Configuration of the graph stage (mapped to YAML section `graph` by the app).
 #include <string>
 
+#include "tslam/graph/loop_consistency.hpp"
 #include "tslam/graph/pose_graph.hpp"
 
 namespace tslam::graph {
@@ -30,6 +31,14 @@ struct GraphConfig {
   KernelConfig loop_closure_kernel{"dcs", 1.0};  // loop closures: may be false, DCS
   KernelConfig prior_kernel;                     // door / station priors
   NeighbourConfig neighbours;
+  // Before each batch solve, loop closures that disagree with the others over
+  // the odometry chain are switched off (loop_consistency.hpp), and DCS is
+  // graduated (optimizeGraduated). Off by default: the planar profile turns
+  // them on (its loops close after metres of drift); the 3D pipeline's were
+  // tuned without them.
+  bool check_loop_consistency = false;
+  ConsistencyConfig loop_consistency;
+  bool graduate_dcs = false;
   bool chordal_init = false;  // chordal initialisation before the batch solve
 };
 

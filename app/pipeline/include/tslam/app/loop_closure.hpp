@@ -8,6 +8,9 @@
 // registered from a place hypothesis ("the robot stands where that keyframe
 // stood", the graph's relative rotation) with a coarse ICP wide enough for
 // the keyframe spacing, and the result is kept only inside the same gate.
+// For planar scans after large drift (matcher "correlative") the candidate's
+// submap is searched instead, by correlative scan matching over a window as
+// wide as the gate, and the match refined by the fine ICP.
 // Docs: docs/pipeline.md, "Loop closure beyond the neighbours".
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -19,6 +22,7 @@
 
 #include "tslam/app/pipeline_config.hpp"
 #include "tslam/graph/pose_graph.hpp"
+#include "tslam/registration/correlative_matcher.hpp"
 #include "tslam/registration/icp.hpp"
 #include "tslam/registration/registration.hpp"
 
@@ -41,6 +45,10 @@ double positionGateDistanceSq(const Eigen::Vector3d& offset_world, const Eigen::
 // extent in the weakest direction exceeds ICP's basin.
 bool beyondNeighbourReach(const Eigen::Matrix3d& gate_covariance_world, double icp_basin_m,
                           const LoopClosureConfig& config);
+
+// The gate's extent in its widest direction: sqrt(gate_chi2) times its
+// largest sigma (metres).
+double gateExtent(const Eigen::Matrix3d& gate_covariance_world, const LoopClosureConfig& config);
 
 struct LoopCandidate {
   graph::VertexId id = 0;
@@ -69,10 +77,14 @@ struct LoopClosureStats {
   std::uint64_t rejected_off_place = 0;   // fitted farther from its hypothesis than coarse_correspondence_m
   std::uint64_t rejected_gate = 0;        // fitted, but implies a pose outside the gate (an alias)
   std::uint64_t rejected_ambiguous = 0;   // searches refused: another place fitted as well
+  std::uint64_t rejected_no_match = 0;    // correlative: nothing in the window reached its minimum score
   std::uint64_t covariance_failures = 0;  // the graph's marginal covariance could not be computed
 };
 
 using CloudLookup = std::function<std::shared_ptr<const registration::PreparedCloud>(graph::VertexId)>;
+// A candidate's submap for the correlative matcher: the x-y of its own and
+// its path neighbours' points, in its frame.
+using SubmapLookup = std::function<std::vector<Eigen::Vector2d>(graph::VertexId)>;
 
 class LoopClosureSearch {
  public:
@@ -84,10 +96,13 @@ class LoopClosureSearch {
   // with the gate covariance gate_covariance_world) against each candidate and
   // returns the best fitting closure inside the gate, unless another
   // candidate fits as well at another place (in the directions it constrains).
+  // With config.matcher "correlative" each candidate's submap (submap_of) is
+  // searched first, and a candidate inside an earlier one's window is skipped.
   std::optional<LoopClosure> search(const Eigen::Isometry3d& T_world_current,
                                     const Eigen::Matrix3d& gate_covariance_world,
                                     const registration::PreparedCloud& cloud,
-                                    const std::vector<LoopCandidate>& candidates, const CloudLookup& cloud_of);
+                                    const std::vector<LoopCandidate>& candidates, const CloudLookup& cloud_of,
+                                    const SubmapLookup& submap_of = {});
 
   void countCovarianceFailure() { ++stats_.covariance_failures; }
   const LoopClosureConfig& config() const noexcept { return config_; }
@@ -98,6 +113,22 @@ class LoopClosureSearch {
                                     const Eigen::Matrix3d& gate_covariance_world,
                                     const registration::PreparedCloud& cloud, const LoopCandidate& candidate,
                                     const registration::PreparedCloud& target);
+  // The correlative matcher's pose of the current keyframe in the candidate's
+  // frame, searched over window_m around the graph's guess; nullopt: no
+  // reliable match.
+  std::optional<Eigen::Isometry3d> correlativeGuess(const Eigen::Isometry3d& T_world_current, double window_m,
+                                                    const registration::PreparedCloud& cloud,
+                                                    const LoopCandidate& candidate,
+                                                    const std::vector<Eigen::Vector2d>& submap_xy);
+  // The fine ICP from T_guess (held by `prior` where the clouds do not
+  // constrain it); refused when it moved more than coarse_correspondence_m
+  // from `reference` (the place hypothesis, or the correlative match), or
+  // implies a pose outside the gate.
+  std::optional<LoopClosure> refine(const Eigen::Isometry3d& T_world_current,
+                                    const Eigen::Matrix3d& gate_covariance_world,
+                                    const registration::PreparedCloud& cloud, const LoopCandidate& candidate,
+                                    const registration::PreparedCloud& target, const Eigen::Isometry3d& T_guess,
+                                    const Eigen::Isometry3d& reference);
 
   LoopClosureConfig config_;
   registration::IcpRegistration coarse_;

@@ -78,6 +78,7 @@ struct PipelineStats {
   double odometry_scale = 1.0;  // the anchors' calibration of the EKF increments (1: none yet)
   std::uint64_t neighbour_attempts = 0, neighbour_edges = 0, neighbour_rejected = 0, loop_closures = 0;
   std::uint64_t optimisations = 0;
+  std::uint64_t loop_closures_refused = 0;  // switched off by the pairwise-consistency check (graph.check_loop_consistency)
   FeatureFallbackStats feature_fallback;
   LoopClosureStats distant_loops;  // loop closures beyond the neighbours' reach (also in loop_closures)
 };
@@ -171,7 +172,13 @@ class Pipeline {
   bool closeDistantLoop(graph::VertexId id, const registration::PreparedCloud& cloud);
   std::vector<LoopCandidate> earlierKeyframesInReach(graph::VertexId id) const;
   void tieToEarlier(graph::VertexId earlier);
+  // The candidate's and its path neighbours' points in its frame, x-y: the
+  // correlative loop search's target.
+  std::vector<Eigen::Vector2d> submapPoints(graph::VertexId centre);
   void optimise(const graph::LmOptions& options);
+  // The consistency check, then the batch solve (DCS graduated), as configured.
+  void optimiseBatch();
+  void afterOptimisation();
 
   PipelineSetup setup_;
   Eigen::Isometry3d T_robot_lidar_;

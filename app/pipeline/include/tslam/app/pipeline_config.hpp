@@ -154,6 +154,16 @@ struct LoopClosureConfig {
   // up to half the keyframe spacing along the path, plus the lane wander.
   double coarse_correspondence_m = 1.5;
   double min_fitness = 0.5;
+  // How a candidate is found: "hypothesis" (the place hypothesis, then the
+  // coarse ICP: needs the robot within coarse_correspondence_m of the
+  // keyframe's place) or "correlative" (planar scans: a branch-and-bound
+  // search over x, y and yaw of the candidate's submap, as wide as the gate,
+  // up to max_window_m and max_rotation_deg; then the fine ICP).
+  std::string matcher = "hypothesis";
+  double max_window_m = 10.0;
+  double correlative_resolution_m = 0.05;
+  double correlative_min_score = 0.55;  // mean cell probability: below, no reliable match
+  int submap_keyframes = 5;             // the candidate and its neighbours along the path on either side
 };
 
 struct OptimisationConfig {

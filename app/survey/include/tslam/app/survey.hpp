@@ -45,6 +45,7 @@ struct SurveySummary {
   bool stopped_early = false;             // interrupted (Ctrl-C / SIGTERM); the outputs hold what was computed
   int segment = 0;                        // 0, or the how-manieth resume of an interrupted survey
   std::vector<hal::StreamHealth> health;  // each stream's state at the end
+  std::vector<std::string> notes;         // what the source said of its data (SurveyInput::notes)
   std::optional<std::map<std::string, TrajectoryError>> error;  // ekf / sms / ggo, when ground truth exists
   MapConsistency map_consistency;  // of the final map, with or without ground truth
 };
@@ -88,6 +89,9 @@ struct SurveyInput {
   std::optional<SiteInfo> site;
   std::string site_source;           // "the simulator's world", "recorded in the log"
   double expected_duration_s = 0.0;  // for the progress bar; 0: unknown
+  // What the source says of its data ("dropped 68,313 no-return readings"),
+  // printed in the summary and kept in summary.json.
+  std::vector<std::string> notes;
   // T_world_robot at a time, when ground truth exists (the simulator); scores the run.
   std::function<Eigen::Isometry3d(hal::Time)> ground_truth;
 };
