@@ -11,12 +11,14 @@ tslam_add_module(registration
     src/iss_keypoints.cpp
     src/kdtree.cpp
     src/kitti_io.cpp
+    src/local_map.cpp
     src/lzf.cpp
     src/pcd_io.cpp
     src/ply_io.cpp
     src/point_cloud.cpp
     src/prepared_cloud.cpp
     src/registration_config.cpp
+    src/scan_to_map.cpp
     src/se3.cpp
     src/synthetic.cpp
   DEPENDS tslam::geometry Eigen3::Eigen nanoflann::nanoflann)

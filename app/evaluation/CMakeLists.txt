@@ -1,3 +1,3 @@
 tslam_add_module(evaluation
-  SOURCES src/evaluation.cpp src/kitti_metric.cpp
-  DEPENDS tslam::hal Eigen3::Eigen)
+  SOURCES src/evaluation.cpp src/edge_consistency.cpp src/kitti_metric.cpp
+  DEPENDS tslam::hal tslam::graph Eigen3::Eigen)

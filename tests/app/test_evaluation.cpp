@@ -1,10 +1,13 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <opencv2/imgcodecs.hpp>
 
 #include "test_support.hpp"
+#include "tslam/app/edge_consistency.hpp"
 #include "tslam/app/evaluation.hpp"
+#include "tslam/geometry/lie.hpp"
 #include "tslam/app/map_image.hpp"
 
 using namespace tslam::app;
@@ -343,4 +346,71 @@ TEST_CASE("map image: a huge extent coarsens the resolution to stay within max_s
   const MapImage image = builder.render();
   CHECK(image.bgr.cols <= 500);
   CHECK(image.resolution_m == Approx(1002.0 / 500));
+}
+
+namespace {
+
+// A chain of `n` vertices 1 m apart, each edge the true increment times a
+// draw from N(0, diag(sigma_m^2 x3, sigma_rad^2 x3)), claiming information
+// `claimed_scale` times the honest one; every third vertex also has a
+// neighbour edge two back, honest but for a zero information along x.
+tslam::graph::PoseGraph noisyChain(int n, double claimed_scale, std::mt19937& rng) {
+  using namespace tslam;
+  const double sigma_m = 0.02, sigma_rad = 0.004;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const auto truth = [](int i) { return planar(1.0 * i, 0.1 * std::sin(0.1 * i), 2.0 * i); };
+  const auto measured = [&](int from, int to) {
+    geometry::Vector6d noise;
+    for (int k = 0; k < 6; ++k) noise[k] = normal(rng) * (k < 3 ? sigma_m : sigma_rad);
+    return Eigen::Isometry3d(truth(from).inverse() * truth(to) * geometry::expSE3(noise));
+  };
+  graph::Matrix6d honest = graph::Matrix6d::Zero();
+  honest.diagonal() << 1 / (sigma_m * sigma_m), 1 / (sigma_m * sigma_m), 1 / (sigma_m * sigma_m),
+      4 / (sigma_rad * sigma_rad), 4 / (sigma_rad * sigma_rad), 4 / (sigma_rad * sigma_rad);  // g2o: half angle
+  graph::PoseGraph g;
+  for (int i = 0; i < n; ++i) g.addVertex(i, truth(i), i == 0);
+  for (int i = 1; i < n; ++i) {
+    graph::Edge e;
+    e.from = i - 1, e.to = i, e.T_from_to = measured(i - 1, i), e.information = claimed_scale * honest;
+    e.kind = graph::EdgeKind::kOdometry;
+    g.addEdge(e);
+    if (i % 3 != 0 || i < 2) continue;
+    graph::Edge nb = e;
+    nb.from = i - 2, nb.T_from_to = measured(i - 2, i), nb.information = honest;
+    nb.information(0, 0) = 0.0;
+    nb.kind = graph::EdgeKind::kOther;
+    g.addEdge(nb);
+  }
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("edge consistency: an honest edge's NEES is its information's rank, an overconfident one's far above") {
+  std::mt19937 rng(11);
+  const auto stamp_of = [](tslam::graph::VertexId id) -> std::optional<tslam::hal::Time> {
+    return timeFromSeconds(static_cast<double>(id));
+  };
+  const auto truth = [](tslam::hal::Time t) {
+    const int i = static_cast<int>(std::lround(tslam::hal::toSeconds(t)));
+    return planar(1.0 * i, 0.1 * std::sin(0.1 * i), 2.0 * i);
+  };
+  const auto honest = edgeConsistency(noisyChain(601, 1.0, rng), stamp_of, truth);
+  REQUIRE(honest.count("sms") == 1);
+  REQUIRE(honest.count("neighbour") == 1);
+  CHECK(honest.count("loop") == 0);
+  CHECK(honest.at("sms").edges == 600);
+  CHECK(honest.at("sms").mean_rank == Approx(6.0));
+  CHECK(honest.at("sms").ratio() == Approx(1.0).margin(0.15));
+  // The neighbour edges carry nothing along x: rank 5, and the error there is not counted.
+  CHECK(honest.at("neighbour").mean_rank == Approx(5.0));
+  CHECK(honest.at("neighbour").ratio() == Approx(1.0).margin(0.25));
+  // Claiming 10x the information: ten times the NEES.
+  const auto overconfident = edgeConsistency(noisyChain(601, 10.0, rng), stamp_of, truth);
+  CHECK(overconfident.at("sms").ratio() == Approx(10.0).margin(1.5));
+  // Vertices without a stamp (an earlier segment) are not scored.
+  const auto none = edgeConsistency(
+      noisyChain(31, 1.0, rng), [](tslam::graph::VertexId) -> std::optional<tslam::hal::Time> { return std::nullopt; },
+      truth);
+  CHECK(none.empty());
 }

@@ -186,33 +186,32 @@ Eigen::Isometry3d poseYprDeg(double yaw, double pitch, double roll) {
   return T;
 }
 
-// chi2 of one prior on one vertex at T_world_vertex.
-double priorChi2(const graph::Prior& prior, const Eigen::Isometry3d& T_world_vertex) {
+// chi2 of one attitude prior on one vertex at T_world_vertex.
+double priorChi2(const graph::AttitudePrior& prior, const Eigen::Isometry3d& T_world_vertex) {
   graph::PoseGraph g;
   g.addVertex(prior.vertex, T_world_vertex);
-  g.addPrior(prior);
+  g.addAttitudePrior(prior);
   return g.chi2();
 }
 
 }  // namespace
 
-TEST_CASE("the gravity prior holds roll and pitch only, whatever the EKF's heading drift") {
+TEST_CASE("the gravity factor holds roll and pitch only, whatever the EKF's heading drift") {
   // The vertex is tilted as the EKF says (0.3 deg pitch, 0.35 deg roll), but
   // the EKF's heading has drifted 7 deg from the graph's.
   const Eigen::Isometry3d T_world_vertex = poseYprDeg(40.0, 0.3, 0.35);
   const Eigen::Isometry3d T_world_ekf = poseYprDeg(33.0, 0.3, 0.35);
   const double floor_rad = 0.1 * std::numbers::pi / 180.0;
-  const graph::Prior prior = gravityPrior(3, T_world_vertex, T_world_ekf, Matrix6d::Zero(), floor_rad);
+  const graph::AttitudePrior prior = gravityPrior(3, T_world_ekf, Matrix6d::Zero(), floor_rad);
   CHECK(prior.vertex == 3);
-  CHECK(prior.information.topLeftCorner<3, 3>().isZero());
-  CHECK(prior.information(5, 5) == 0.0);
-  CHECK(prior.information(3, 3) == Approx(4.0 / (floor_rad * floor_rad)));
-  CHECK(priorChi2(prior, T_world_vertex) < 1e-20);
-  // The EKF's pose taken as it is: the heading difference turns about the
-  // tilted axis and shows up as roll and pitch error.
-  graph::Prior as_is = prior;
-  as_is.T_world_vertex = T_world_ekf;
-  CHECK(priorChi2(as_is, T_world_vertex) > 0.05);
-  // A real tilt difference is still seen.
+  CHECK(prior.information(0, 0) == Approx(1.0 / (floor_rad * floor_rad)));
+  CHECK(priorChi2(prior, T_world_vertex) < 1e-12);
+  // A real tilt difference is still seen, at the floor's sigma...
   CHECK(priorChi2(prior, poseYprDeg(40.0, 0.4, 0.35)) == Approx(1.0).epsilon(0.01));
+  CHECK(priorChi2(prior, poseYprDeg(-100.0, 0.3, 0.25)) == Approx(1.0).epsilon(0.01));
+  // ...and the EKF's own attitude variance widens it.
+  Matrix6d covariance = Matrix6d::Zero();
+  covariance.diagonal().tail<3>().setConstant(floor_rad * floor_rad);
+  const graph::AttitudePrior wider = gravityPrior(3, T_world_ekf, covariance, floor_rad);
+  CHECK(priorChi2(wider, poseYprDeg(40.0, 0.4, 0.35)) == Approx(0.5).epsilon(0.01));
 }

@@ -76,6 +76,19 @@ TEST_CASE("a short simulated survey anchors at its doors and the graph beats bot
   CHECK(s.error->at("ggo").max_m < 0.50);
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);
   CHECK(s.error->at("ggo").rms_m < s.error->at("sms").rms_m);
+  // The SMS chain, its tilt the EKF's (gravity) and its heading the matches',
+  // beats the EKF it refines (with the matches' own tilt it did not: the
+  // default run's SMS was 54 m rms against the EKF's 21 m).
+  CHECK(s.error->at("sms").rms_m < s.error->at("ekf").rms_m);
+  CHECK(s.error->at("sms").max_m < s.error->at("ekf").max_m);
+  // Every edge is scored against the truth, per kind.
+  REQUIRE(s.edge_consistency.count("sms") == 1);
+  CHECK(s.edge_consistency.at("sms").edges == s.keyframes - 1);
+  REQUIRE(s.edge_consistency.count("neighbour") == 1);
+  CHECK(s.edge_consistency.at("neighbour").edges + s.edge_consistency.count("loop") > 0);
+  CHECK(s.edge_consistency.at("sms").mean_nees > 0.0);
+  CHECK(s.edge_consistency.at("sms").mean_rank > 0.0);
+  CHECK_THAT(formatSummary(s), Catch::Contains("edge NEES"));
   // The consistency figure needs no truth: scored on the final map, and said.
   CHECK(s.map_consistency.points_scored > 1000);
   CHECK(std::isfinite(s.map_consistency.mean_entropy));
@@ -117,6 +130,11 @@ TEST_CASE("in the room the graph starts level at the charging station and the zi
   };
   const double start_tilt_rad = std::acos(std::min(1.0, up_in_robot(truth.front()).dot(up_in_robot(ggo.front()))));
   CHECK(start_tilt_rad < 1e-6);
+  // So does the SMS chain: from the EKF's first tilt it would carry the 1.5
+  // deg into every increment after it.
+  const auto sms = eval::readTumTrajectory(dir / "trajectory_sms.tum");
+  REQUIRE(!sms.empty());
+  CHECK(std::acos(std::min(1.0, up_in_robot(truth.front()).dot(up_in_robot(sms.front())))) < 1e-6);
   // The issue's floor for the LIDAR in the room (measured: max 0.035 m).
   CHECK(s.error->at("ggo").max_m < 0.05);
   CHECK(s.error->at("ggo").rms_m < s.error->at("ekf").rms_m);

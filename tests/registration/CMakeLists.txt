@@ -5,6 +5,7 @@ tslam_add_test_suite(tslam_registration_tests
     test_features.cpp
     test_filters_normals.cpp
     test_icp.cpp
+    test_local_map.cpp
     test_pcd_compressed.cpp
   DEPENDS tslam::registration)
 # The LZF codec's own tests reach its private header.

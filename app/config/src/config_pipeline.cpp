@@ -128,6 +128,35 @@ void describe(ConfigVisitor& v, LoopClosureConfig& c) {
           "correlative: keyframes on either side of the candidate along the path in its submap", Range::atLeast(0));
 }
 
+void describe(ConfigVisitor& v, registration::LocalMapConfig& c) {
+  v.field("voxel_m", c.voxel_m, "edge of a voxel of the map's hash", Range::positive());
+  v.field("max_points_per_voxel", c.max_points_per_voxel, "a voxel keeps its first this many points",
+          Range::atLeast(1));
+  v.field("max_distance_m", c.max_distance_m, "voxels farther than this from the newest keyframe are dropped",
+          Range::positive());
+}
+
+void describe(ConfigVisitor& v, registration::AdaptiveThresholdConfig& c) {
+  v.field("initial_m", c.initial_m, "correspondence distance before any deviation was measured", Range::positive());
+  v.field("min_m", c.min_m, "the correspondence distance is never below this", Range::positive());
+  v.field("max_m", c.max_m, "...nor above this (at least min_m)", Range::positive());
+  v.field("max_range_m", c.max_range_m, "a rotation's deviation counts as the displacement it makes at this range",
+          Range::positive());
+  v.field("min_motion_m", c.min_motion_m, "increments shorter than this do not update the threshold",
+          Range::atLeast(0));
+}
+
+void describe(ConfigVisitor& v, SmsConfig& c) {
+  v.choice("target", c.target, {"previous_keyframe", "local_map"},
+           "match each keyframe against the previous keyframe (the paper) or the local map of the last tens of metres");
+  v.choice("tilt", c.tilt, {"ekf", "matches"},
+           "the SMS chain's roll and pitch: the EKF's (its IMU sees gravity; with the EKF's gravity updates enabled), "
+           "or the matches' own (an open chain; the LIDAR-only runs' default)");
+  v.section("local_map", "the voxel-hashed local map (target local_map)", [&] { describe(v, c.local_map.map); });
+  v.section("threshold", "the adaptive correspondence distance (3 sigma of the matches' deviation from the EKF)",
+            [&] { describe(v, c.local_map.threshold); });
+}
+
 }  // namespace
 
 void describe(ConfigVisitor& v, PipelineConfig& c) {
@@ -143,6 +172,7 @@ void describe(ConfigVisitor& v, PipelineConfig& c) {
           "LIDAR: a keyframe cloud merges up to this many scans since the previous keyframe (1: its own only)",
           Range::atLeast(1));
   v.section("keyframes", "when a new keyframe is taken (step 1)", [&] { describe(v, c.keyframes); });
+  v.section("sms", "what step 5 matches each keyframe against", [&] { describe(v, c.sms); });
   v.section("fault_tolerance", "the paper's rules (a)-(g)", [&] { describe(v, c.fault_tolerance); });
   v.section("degeneracy", "directions ICP cannot observe (a featureless corridor's axis)",
             [&] { describe(v, c.degeneracy); });
@@ -157,9 +187,10 @@ void describe(ConfigVisitor& v, PipelineConfig& c) {
           "incremental optimisation every N keyframes (and at each anchor)", Range::atLeast(1));
   v.field("calibrate_odometry_scale", c.calibrate_odometry_scale,
           "scale the EKF increments by the graph's path length over the EKF's, measured at each door anchor");
-  v.field("gravity_prior", c.gravity_prior, "tie each keyframe's roll/pitch to the EKF's (which sees gravity)");
+  v.field("gravity_prior", c.gravity_prior,
+          "a roll/pitch factor on each keyframe: the world's up as the EKF sees it (its IMU sees gravity)");
   v.field("gravity_prior_sigma_floor_deg", c.gravity_prior_sigma_floor_deg,
-          "the roll/pitch prior is never tighter than this", Range::positive());
+          "added in quadrature to the EKF's roll/pitch sigma in that factor", Range::positive());
   int cache = static_cast<int>(c.cloud_cache);
   v.field("cloud_cache", cache, "keyframe clouds kept in memory (the rest are on disk)", Range::atLeast(2));
   c.cloud_cache = static_cast<std::size_t>(cache);

@@ -8,8 +8,10 @@
 #include "pipeline_internal.hpp"
 #include "tslam/app/door_detector.hpp"
 #include "tslam/app/scan_to_cloud.hpp"
+#include "tslam/geometry/lie.hpp"
 #include "tslam/geometry/rotation.hpp"
 #include "tslam/graph/loop_consistency.hpp"
+#include "tslam/graph/residuals.hpp"
 
 namespace tslam::app {
 
@@ -88,6 +90,13 @@ Pipeline::Pipeline(PipelineSetup setup)
       graph_(graph::Dimension::kSE3),
       distant_loops_(setup_.pipeline.loop_closure, setup_.registration.icp, *registration_),
       doors_(setup_.doors, setup_.pipeline.doors) {
+  if (setup_.pipeline.sms.target == "local_map" && setup_.registration.method == "icp") {
+    try {
+      scan_to_map_.emplace(setup_.pipeline.sms.local_map, setup_.registration.icp, normals_);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("pipeline.sms: ") + e.what());
+    }
+  }
   if (setup_.pipeline.feature_fallback.enabled)
     fallback_.emplace(setup_.pipeline.feature_fallback, setup_.registration.features, setup_.registration.icp);
   applyOdometryScale(setup_.odometry_scale_before);
@@ -174,6 +183,7 @@ void Pipeline::addKeyframe(const Cloud& cloud, const estimation::PoseEstimate& e
   const Eigen::Isometry3d T_prev_cur =
       record.sms == SmsVerdict::accepted ? sms.result.T_target_source : T_prev_cur_ekf;
   addVertex(record, prepared, T_prev_cur, ekf.covariance);  // steps 6-7
+  updateLocalMap(*prepared, keyframes_.back(), T_prev_cur_ekf, T_prev_cur);
   const graph::VertexId id = record.id;
   if (id > 0) addOdometryEdge(id, T_prev_cur, sms);       // step 11, the odometry edge
   const bool closed_distant_loop = findLoops(id, prepared);  // steps 8-9 (and 11), 9b
@@ -225,7 +235,11 @@ std::shared_ptr<const registration::PreparedCloud> Pipeline::prepareKeyframeClou
 void Pipeline::addVertex(KeyframeRecord& record, const std::shared_ptr<const registration::PreparedCloud>& prepared,
                          const Eigen::Isometry3d& T_prev_cur, const Matrix6d& ekf_covariance) {
   const bool first = record.id == 0;
-  record.T_world_robot_sms = first ? record.T_world_robot_ekf : keyframes_.back().T_world_robot_sms * T_prev_cur;
+  // The SMS chain starts where the graph does, at the station's tilt.
+  record.T_world_robot_sms = first ? withTiltOf(record.T_world_robot_ekf, setup_.T_world_start)
+                                   : keyframes_.back().T_world_robot_sms * T_prev_cur;
+  if (!first && setup_.pipeline.sms.tilt == "ekf" && setup_.estimation.ekf.gravity.enabled)
+    record.T_world_robot_sms = withTiltOf(record.T_world_robot_sms, record.T_world_robot_ekf);
   const Eigen::Isometry3d T_world_cur =
       first ? withTiltOf(record.T_world_robot_ekf, setup_.T_world_start) : graph_.estimate(record.id - 1) * T_prev_cur;
   graph_.addVertex(record.id, T_world_cur, first);
@@ -317,21 +331,21 @@ void Pipeline::applyOdometryScale(const OdometryScaleSums& sums) {
   odometry_scale_sums_ = sums;
 }
 
-graph::Prior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_vertex,
-                          const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance,
-                          double sigma_floor_rad) {
-  graph::Prior prior;
+graph::AttitudePrior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
+                                  const Matrix6d& ekf_covariance, double sigma_floor_rad) {
+  graph::AttitudePrior prior;
   prior.vertex = id;
-  // The prior's error is the rotation between it and the vertex; with the
-  // EKF's own heading in it, a heading difference d (the EKF's drift over a
-  // long run) turns about the tilted z axis and puts d * tilt into roll and
-  // pitch, which after a lap is of the order of the prior's sigma floor.
-  prior.T_world_vertex = withTiltOf(T_world_vertex, T_world_robot_ekf);
-  prior.information = Matrix6d::Zero();
-  for (int axis = 3; axis < 5; ++axis) {  // roll, pitch (robot frame)
-    const double sigma = std::max(std::sqrt(std::max(ekf_covariance(axis, axis), 0.0)), sigma_floor_rad);
-    prior.information(axis, axis) = 4.0 / (sigma * sigma);  // g2o: quaternion vector = half angle
-  }
+  // The world's up in the robot frame, as the EKF (its accelerometers) sees
+  // it: the factor's error is on the vertex's own tilt, whatever its heading,
+  // so the EKF's heading drift cannot leak into roll and pitch.
+  prior.up_vertex = T_world_robot_ekf.linear().transpose() * Eigen::Vector3d::UnitZ();
+  // The EKF's attitude covariance (robot frame, right perturbation: d up =
+  // [up]x dphi) carried onto the factor's two components across up.
+  const Eigen::Matrix<double, 2, 3> J = graph::acrossBasis(prior.up_vertex).transpose() * geometry::skew(prior.up_vertex);
+  const Eigen::Matrix3d attitude_covariance = ekf_covariance.bottomRightCorner<3, 3>();
+  const Eigen::Matrix2d covariance =
+      J * attitude_covariance * J.transpose() + sigma_floor_rad * sigma_floor_rad * Eigen::Matrix2d::Identity();
+  prior.information = covariance.inverse();
   return prior;
 }
 
@@ -341,8 +355,8 @@ graph::Prior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_v
 void Pipeline::addGravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
                                const Matrix6d& ekf_covariance) {
   if (!setup_.pipeline.gravity_prior) return;
-  graph_.addPrior(gravityPrior(id, graph_.estimate(id), T_world_robot_ekf, ekf_covariance,
-                               setup_.pipeline.gravity_prior_sigma_floor_deg * kDegToRad));
+  graph_.addAttitudePrior(
+      gravityPrior(id, T_world_robot_ekf, ekf_covariance, setup_.pipeline.gravity_prior_sigma_floor_deg * kDegToRad));
 }
 
 void Pipeline::optimise(const graph::LmOptions& options) {

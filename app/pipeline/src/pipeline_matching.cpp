@@ -23,9 +23,7 @@ Pipeline::Match Pipeline::matchPrevious(KeyframeRecord& record, const registrati
   Match sms;
   {
     StopWatch watch(timing_.sms_ms);
-    sms = matchGuarded(record.id, cloud, record.id - 1, *previous_cloud_, T_prev_cur_ekf, step_m,
-                       odometryUncertainty(setup_.pipeline.degeneracy, step_m),
-                       [&](const Match& m) { return judgeSms(m, T_prev_cur_ekf) == SmsVerdict::accepted; });
+    sms = matchSms(record.id, cloud, T_prev_cur_ekf, step_m);
   }
   record.sms = judgeSms(sms, T_prev_cur_ekf);
   record.degenerate = sms.result.ok() && sms.result.degenerate();
@@ -39,6 +37,30 @@ Pipeline::Match Pipeline::matchPrevious(KeyframeRecord& record, const registrati
     case SmsVerdict::first_keyframe: break;
   }
   return sms;
+}
+
+Pipeline::Match Pipeline::matchSms(graph::VertexId id, const registration::PreparedCloud& cloud,
+                                   const Eigen::Isometry3d& T_prev_cur_ekf, double step_m) {
+  const auto acceptable = [&](const Match& m) { return judgeSms(m, T_prev_cur_ekf) == SmsVerdict::accepted; };
+  if (scan_to_map_ && scan_to_map_->ready()) {
+    Match match;
+    const auto prior = odometryPrior(match, T_prev_cur_ekf, step_m);
+    match.result = scan_to_map_->align(cloud, keyframes_.back().T_world_robot_sms, T_prev_cur_ekf, prior);
+    if (acceptable(match)) return match;
+    ++stats_.sms_map_rejected;
+  }
+  return matchGuarded(id, cloud, id - 1, *previous_cloud_, T_prev_cur_ekf, step_m,
+                      odometryUncertainty(setup_.pipeline.degeneracy, step_m), acceptable);
+}
+
+// The map follows the SMS chain: each keyframe joins it at its SMS pose, and
+// an accepted match's deviation from the EKF increment sets the threshold.
+void Pipeline::updateLocalMap(const registration::PreparedCloud& cloud, const KeyframeRecord& record,
+                              const Eigen::Isometry3d& T_prev_cur_ekf, const Eigen::Isometry3d& T_prev_cur) {
+  if (!scan_to_map_) return;
+  if (record.sms == SmsVerdict::accepted) scan_to_map_->updateThreshold(T_prev_cur_ekf, T_prev_cur);
+  const bool lidar = setup_.pipeline.cloud_source == "lidar";
+  scan_to_map_->insert(cloud, record.T_world_robot_sms, (lidar ? T_robot_lidar_ : T_robot_camera_).translation());
 }
 
 // The odometry's information over the path, and the ICP prior it makes

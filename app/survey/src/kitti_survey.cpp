@@ -81,6 +81,7 @@ Config lidarOnlyDefaults(Config config) {
   p.lidar_extrinsic = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
   p.deskew = false;
   p.motion = "odometry";
+  p.sms.tilt = "matches";  // no IMU: nothing sees gravity
   p.doors.enabled = false;
   return config;
 }

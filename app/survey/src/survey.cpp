@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <unordered_map>
 
 #include "tslam/app/evaluation.hpp"
 #include "tslam/app/sim_files.hpp"
@@ -59,6 +60,18 @@ eval::Trajectory optimisedTrajectory(const Pipeline& pipeline) {
 }
 
 // Keyframe positions of the three stages against the ground truth at their stamps.
+// Each edge's claimed information against its error at the true poses.
+std::map<std::string, eval::EdgeConsistency> edgeConsistencyOf(
+    const Pipeline& pipeline, const std::function<Eigen::Isometry3d(hal::Time)>& T_world_robot_true) {
+  std::unordered_map<graph::VertexId, hal::Time> stamps;
+  for (const auto& kf : pipeline.keyframes()) stamps[kf.id] = kf.stamp;
+  const auto stamp_of = [&](graph::VertexId id) -> std::optional<hal::Time> {
+    const auto it = stamps.find(id);
+    return it == stamps.end() ? std::nullopt : std::optional<hal::Time>(it->second);
+  };
+  return eval::edgeConsistency(pipeline.graph(), stamp_of, T_world_robot_true);
+}
+
 std::map<std::string, TrajectoryError> scoreAgainstTruth(
     const Pipeline& pipeline, const std::function<Eigen::Isometry3d(hal::Time)>& T_world_robot_true) {
   std::vector<Eigen::Vector3d> truth, ekf, sms, ggo;
@@ -219,7 +232,10 @@ void summariseRun(const Pipeline& pipeline, const SurveyInput& input, SurveySumm
   summary.pipeline = pipeline.stats();
   summary.timing = pipeline.timing();
   summary.realtime_factor = summary.processing_s > 0 ? summary.duration_s / summary.processing_s : 0.0;
-  if (input.ground_truth) summary.error = scoreAgainstTruth(pipeline, input.ground_truth);
+  if (input.ground_truth) {
+    summary.error = scoreAgainstTruth(pipeline, input.ground_truth);
+    summary.edge_consistency = edgeConsistencyOf(pipeline, input.ground_truth);
+  }
   summary.map_consistency = mapConsistency(surveyMap(pipeline, kConsistencyVoxel_m));
   summary.health = input.source->health();
   summary.notes = input.notes;
@@ -336,7 +352,8 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
               {"rejected_ekf_disagreement", p.sms_rejected_ekf},
               {"rejected_out_of_plane", p.sms_rejected_plane},
               {"rejected_low_fitness", p.sms_rejected_fitness},
-              {"degenerate_matches", p.degenerate_matches}};
+              {"degenerate_matches", p.degenerate_matches},
+              {"local_map_rejected", p.sms_map_rejected}};
   j["odometry_scale"] = p.odometry_scale;
   j["neighbours"] = {
       {"attempts", p.neighbour_attempts}, {"edges", p.neighbour_edges}, {"rejected", p.neighbour_rejected}};
@@ -379,6 +396,8 @@ void writeSummary(const std::filesystem::path& path, const SurveySummary& s) {
   if (s.error)
     for (const auto& [stage, e] : *s.error)
       j["error"][stage] = {{"rms_m", e.rms_m}, {"max_m", e.max_m}, {"final_m", e.final_m}};
+  for (const auto& [kind, c] : s.edge_consistency)
+    j["edge_consistency"][kind] = {{"edges", c.edges}, {"mean_nees", c.mean_nees}, {"mean_rank", c.mean_rank}};
   std::ofstream out(path);
   out << std::setw(2) << j << "\n";
   out.close();
@@ -413,7 +432,10 @@ std::string formatSummary(const SurveySummary& s) {
     << s.doors.rejected << " rejected, " << s.doors.missed << " missed\n";
   o << "  SMS rejected    " << s.pipeline.sms_rejected_failed << " failed, " << s.pipeline.sms_rejected_ekf
     << " EKF disagreement, " << s.pipeline.sms_rejected_plane << " out of plane, " << s.pipeline.sms_rejected_fitness
-    << " low fitness; " << s.pipeline.degenerate_matches << " degenerate\n";
+    << " low fitness; " << s.pipeline.degenerate_matches << " degenerate";
+  if (s.pipeline.sms_map_rejected > 0)
+    o << "; " << s.pipeline.sms_map_rejected << " local-map matches retried on the previous keyframe";
+  o << "\n";
   o << "  odometry scale  " << std::setprecision(5) << s.pipeline.odometry_scale << std::setprecision(2)
     << " (from the door anchors; 1: none yet)\n";
   o << "  processing      " << s.processing_s << " s (x" << s.realtime_factor << " real time); source " << s.source_s
@@ -435,6 +457,9 @@ std::string formatSummary(const SurveySummary& s) {
         << " m\n";
     }
   }
+  for (const auto& [kind, c] : s.edge_consistency)
+    o << "  edge NEES       " << kind << ": " << c.mean_nees << " over rank " << c.mean_rank << " (x" << c.ratio()
+      << ", " << c.edges << " edges; 1: honest, below: underconfident)\n";
   return o.str();
 }
 

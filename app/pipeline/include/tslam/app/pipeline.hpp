@@ -75,6 +75,7 @@ struct PipelineStats {
   std::uint64_t clouds_without_pose = 0;  // dropped: the EKF had no pose at their time
   std::uint64_t sms_rejected_failed = 0, sms_rejected_ekf = 0, sms_rejected_plane = 0, sms_rejected_fitness = 0;
   std::uint64_t degenerate_matches = 0;
+  std::uint64_t sms_map_rejected = 0;  // local-map matches the rules rejected (then the previous keyframe was tried)
   double odometry_scale = 1.0;  // the anchors' calibration of the EKF increments (1: none yet)
   std::uint64_t neighbour_attempts = 0, neighbour_edges = 0, neighbour_rejected = 0, loop_closures = 0;
   std::uint64_t optimisations = 0;
@@ -134,6 +135,13 @@ class Pipeline {
                                                                           const Eigen::Isometry3d& T_motion_robot);
   Match matchPrevious(KeyframeRecord& record, const registration::PreparedCloud& cloud,
                       const Eigen::Isometry3d& T_prev_cur_ekf);
+  // Step 5's match: against the local map (pipeline.sms.target), and where
+  // the rules reject that, against the previous keyframe.
+  Match matchSms(graph::VertexId id, const registration::PreparedCloud& cloud, const Eigen::Isometry3d& T_prev_cur_ekf,
+                 double step_m);
+  // The keyframe joined to the local map at its SMS pose.
+  void updateLocalMap(const registration::PreparedCloud& cloud, const KeyframeRecord& record,
+                      const Eigen::Isometry3d& T_prev_cur_ekf, const Eigen::Isometry3d& T_prev_cur);
   void addVertex(KeyframeRecord& record, const std::shared_ptr<const registration::PreparedCloud>& prepared,
                  const Eigen::Isometry3d& T_prev_cur, const Matrix6d& ekf_covariance);
   void addOdometryEdge(graph::VertexId id, const Eigen::Isometry3d& T_prev_cur, const Match& sms);
@@ -191,6 +199,7 @@ class Pipeline {
   bool motion_from_odometry_;
   std::unique_ptr<registration::Registration> registration_;
   std::optional<FeatureFallback> fallback_;  // when feature_fallback.enabled
+  std::optional<registration::ScanToMap> scan_to_map_;  // when pipeline.sms.target is local_map (ICP)
   registration::SamplingConfig sampling_;
   registration::NormalConfig normals_;
   KeyframeSelector selector_;
@@ -218,11 +227,10 @@ Eigen::Isometry3d toIsometry(const ExtrinsicConfig& extrinsic);
 // A mounting as a configured extrinsic: the inverse of toIsometry.
 ExtrinsicConfig toExtrinsic(const Eigen::Isometry3d& T_robot_sensor);
 
-// A keyframe's gravity prior: the EKF's roll and pitch (from its covariance,
-// at least sigma_floor_rad) about the vertex's own heading; no information on
-// position or heading.
-graph::Prior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_vertex,
-                          const Eigen::Isometry3d& T_world_robot_ekf, const Matrix6d& ekf_covariance,
-                          double sigma_floor_rad);
+// A keyframe's gravity factor: the EKF's roll and pitch as the world's up in
+// the robot frame, with the EKF's attitude covariance (robot frame) plus
+// sigma_floor_rad^2 in each component; no position, no heading.
+graph::AttitudePrior gravityPrior(graph::VertexId id, const Eigen::Isometry3d& T_world_robot_ekf,
+                                  const Matrix6d& ekf_covariance, double sigma_floor_rad);
 
 }  // namespace tslam::app

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "tslam/app/keyframe_selector.hpp"
+#include "tslam/registration/scan_to_map.hpp"
 
 namespace tslam::app {
 
@@ -166,6 +167,26 @@ struct LoopClosureConfig {
   int submap_keyframes = 5;             // the candidate and its neighbours along the path on either side
 };
 
+// Step 5's target: the previous keyframe's cloud alone, as in the paper, or
+// the local map of the last tens of metres built from the SMS chain's own
+// keyframes (registration::ScanToMap, the KISS-ICP idea). With the map, a
+// match the fault-tolerance rules reject is tried again against the previous
+// keyframe (and the feature fallback there) before the EKF increment is used.
+// ICP only: with registration.method feature the target is the keyframe.
+// The map is not the default: on the simulated tunnel it has not yet made the
+// SMS chain better than the previous keyframe (docs/benchmarks.md, Tunnel).
+//
+// The chain's roll and pitch: the matches' own integrate a tiny tilt bias per
+// match into degrees (the simulated ring: 31 deg of roll after 1.2 km, and
+// with it metres of height), while the EKF's, levelled on gravity by the IMU,
+// stay within a fraction of a degree. With tilt "ekf" each SMS pose takes the
+// EKF's roll and pitch and keeps the matches' heading and position.
+struct SmsConfig {
+  std::string target = "previous_keyframe";  // previous_keyframe | local_map
+  std::string tilt = "ekf";                  // ekf | matches
+  registration::ScanToMapConfig local_map;
+};
+
 struct OptimisationConfig {
   int every_keyframes = 10;  // incremental optimisation every N keyframes (and at each anchor)
 };
@@ -195,6 +216,7 @@ struct PipelineConfig {
   // robot's motion between sweeps fills the gaps between rings. 1: one scan.
   int accumulate_scans = 8;
   KeyframeConfig keyframes;
+  SmsConfig sms;
   FaultToleranceConfig fault_tolerance;
   DegeneracyConfig degeneracy;
   DoorConfig doors;

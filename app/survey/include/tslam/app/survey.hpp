@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "tslam/app/config.hpp"
+#include "tslam/app/edge_consistency.hpp"
 #include "tslam/app/pipeline.hpp"
 #include "tslam/app/survey_map.hpp"
 #include "tslam/app/resume.hpp"
@@ -48,6 +49,7 @@ struct SurveySummary {
   std::vector<std::string> notes;         // what the source said of its data (SurveyInput::notes)
   std::optional<std::map<std::string, TrajectoryError>> error;  // ekf / sms / ggo, when ground truth exists
   MapConsistency map_consistency;  // of the final map, with or without ground truth
+  std::map<std::string, eval::EdgeConsistency> edge_consistency;  // per edge kind, when ground truth exists
 };
 
 struct SurveyOptions {
