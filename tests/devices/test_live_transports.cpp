@@ -12,6 +12,7 @@
 
 #include "emulation.hpp"
 #include "fake_slcan_adapter.hpp"
+#include "live_feed.hpp"
 #include "pty_pair.hpp"
 #include "sim_feed.hpp"
 #include "test_support.hpp"
@@ -23,22 +24,6 @@ using namespace tslam::hal;
 using namespace tslam::hal::devices;
 using std::chrono::milliseconds;
 
-namespace {
-
-// A UDP port free a moment ago (the factory binds the configured port).
-int freeUdpPort() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
-}  // namespace
 
 TEST_CASE("all sensors through real transports (slcan pty, serial pty, UDP) merged from the configuration") {
   if (tslam::test::underEmulator()) TSLAM_SKIP("every sensor at real rate: the readers under qemu cannot keep up");
@@ -55,7 +40,7 @@ TEST_CASE("all sensors through real transports (slcan pty, serial pty, UDP) merg
   config.imu_serial.port = imu_pty.slavePath();
   config.imu_serial.baud = 921600;
   config.vlp16.bind_address = "127.0.0.1";
-  config.vlp16.port = freeUdpPort();
+  config.vlp16.port = tslam::test::freeUdpPort();
   std::unique_ptr<DeviceSource> source;
   {
     tslam::test::FakeSlcanAdapter adapter(can_pty);
